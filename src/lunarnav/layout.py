@@ -8,10 +8,30 @@ relative to the workflow's working directory. Sweep outputs are
 
 from __future__ import annotations
 
-__all__ = ["REPORT_LABEL", "ARCHIVE_MANIFEST", "scenario_outputs"]
+__all__ = [
+    "REPORT_LABEL",
+    "ARCHIVE_MANIFEST",
+    "SITES_TABLE",
+    "SITES_TABLE_MD",
+    "SITES_REPORT",
+    "sweep_report",
+    "scenario_outputs",
+]
 
 #: The checksum list of a scenario's archive folder (rule ``archive``, :mod:`lunarnav.archive`).
 ARCHIVE_MANIFEST = "MANIFEST.sha256"
+
+#: The study-level sites comparison (rules ``sites_table`` and ``sites_report``,
+#: :mod:`lunarnav.sites`): the table (CSV, Markdown) and the report the scenario reports link to.
+SITES_TABLE = "results/sites/summary.csv"
+SITES_TABLE_MD = "results/sites/summary.md"
+SITES_REPORT = "results/sites/REPORT.md"
+
+
+def sweep_report(name):
+    """The REPORT.md of a latitude sweep (rule ``latitude_report``)."""
+    return f"results/sweeps/{name}/REPORT.md"
+
 
 #: Label of the scenario's REPORT.md in :func:`scenario_outputs`.
 REPORT_LABEL = "report"

@@ -39,6 +39,7 @@ from .frames import C_im, C_mn, dcm_to_rotvec, skew, w_im_i
 
 __all__ = [
     "FRAME_DESCRIPTIONS",
+    "axis_label",
     "error_frame",
     "C_mn_along",
     "transported_frames",
@@ -58,6 +59,27 @@ FRAME_DESCRIPTIONS = {
     "grid": "grid east/north/up (the track-centre east/north/up frame transported along the "
     "great circle to the true position; polar-safe)",
 }
+
+
+def axis_label(axis, frame):
+    """The name of an error axis in a table or text: ``"east"`` or, in the grid frame, ``"grid east"``.
+
+    Parameters
+    ----------
+    axis : str
+        ``east``, ``north``, ``up`` or a derived quantity (``horizontal``).
+    frame : str
+        The file's ``error_frame`` attribute (``enu`` or ``grid``).
+
+    Returns
+    -------
+    str
+        ``axis`` itself, but ``grid east`` / ``grid north`` for the level axes of the grid
+        frame (its up is the true up, and magnitudes are frame-free).
+    """
+    if frame == "grid" and axis in ("east", "north"):
+        return f"grid {axis}"
+    return axis
 
 
 def error_frame(track):

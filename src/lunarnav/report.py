@@ -13,10 +13,12 @@ import pandas as pd
 from scipy.stats import chi2
 
 from .constants import HOUR, KM, R_MOON
-from .layout import REPORT_LABEL, scenario_outputs
+from .layout import REPORT_LABEL, SITES_REPORT, scenario_outputs
+from .navigation_errors import axis_label
 from .netcdf import open_archive, open_cube_index
 from .paper import PAPER_BOUNDS_KM, PAPER_FIGURES
-from .tables import checkpoint_label, lincov_comparison, summary_markdown, to_markdown
+from .sites import sites_markdown
+from .tables import axis_column, checkpoint_label, lincov_comparison, summary_markdown, to_markdown
 
 __all__ = ["scenario_report", "lincov_markdown", "maxima_markdown", "report_from_files"]
 
@@ -86,8 +88,9 @@ def scenario_report(df, resolved, files=None, sections=None):
     agree, disagree = [], []
     for _, row in df[df["paper_bound_km"].notna()].iterrows():
         fig = PAPER_FIGURES.get(row["track"])
+        axis = axis_label(row["axis"], row.get("error_frame", "enu"))
         text = (
-            f"{row['track']} (figure {fig}), {row['axis']}: max |error| {_km(row['max_abs_km'])} "
+            f"{row['track']} (figure {fig}), {axis}: max |error| {_km(row['max_abs_km'])} "
             f"at {row['t_max_h']:.2f} h (history {row['history_max']}) against the paper's "
             f"< {row['paper_bound_km']:g} km (ratio {row['ratio_to_paper']:.2f})"
         )
@@ -190,7 +193,13 @@ def lincov_markdown(comparison, budget, top=3):
         Markdown: a table of LinCov 1-sigma, Monte Carlo sample std and their ratio at
         the checkpoints, and the leading budget sources at the last checkpoint.
     """
-    c = comparison.copy()
+    frames = (
+        dict(zip(comparison["track"], comparison["error_frame"]))
+        if "error_frame" in comparison.columns
+        else {}
+    )
+    grid = [t for t, f in frames.items() if f == "grid"]
+    c = axis_column(comparison)
     c["time"] = [checkpoint_label(h * HOUR) for h in c["time_h"]]
     n = int(c["histories"].iloc[0]) if len(c) else 0
     se = float(c["ratio_se"].iloc[0]) if len(c) else math.nan
@@ -199,7 +208,13 @@ def lincov_markdown(comparison, budget, top=3):
         "",
         "1-sigma east and north position error of the linear covariance analysis (LinCov, "
         "`results/lincov/`) beside the sample standard deviation across the Monte Carlo "
-        "histories of the cube, at 1, 3 and 6 h (those within the run).",
+        "histories of the cube, at 1, 3 and 6 h (those within the run)."
+        + (
+            f" On {', '.join(f'`{t}`' for t in grid)} (near a pole) both are in the grid frame "
+            "(the files' `error_frame` attribute): grid east and grid north."
+            if grid
+            else ""
+        ),
         "",
         to_markdown(
             c,
@@ -224,7 +239,9 @@ def lincov_markdown(comparison, budget, top=3):
     out += [
         f"### Leading error sources at {label} (LinCov error budget, `results/budget/`)",
         "",
-        f"Share of the variance of the east and north position error, top {top} sources per track:",
+        "Share of the variance of the "
+        + ("east and north" if not grid else "level-axis (east/north, grid east/north near a pole)")
+        + f" position error, top {top} sources per track:",
         "",
     ]
     rows = []
@@ -242,7 +259,12 @@ def lincov_markdown(comparison, budget, top=3):
         cells = [f"{_source_text(r['source'])} {100 * r['share']:.1f}%" for _, r in g.iterrows()]
         cells += ["-"] * (top - len(cells))
         rows.append(
-            {"track": track, "axis": axis, "total": float(tot), **{f"s{i}": x for i, x in enumerate(cells)}}
+            {
+                "track": track,
+                "axis": axis_label(axis, frames.get(track, "enu")),
+                "total": float(tot),
+                **{f"s{i}": x for i, x in enumerate(cells)},
+            }
         )
     if rows:
         df = pd.DataFrame(rows)
@@ -327,7 +349,7 @@ def _by_track(paths, cubes=False):
     return out
 
 
-def report_from_files(resolved, table, cubes=(), lincov=(), budget=None, maxima=None):
+def report_from_files(resolved, table, cubes=(), lincov=(), budget=None, maxima=None, sites=None):
     """The scenario report from the workflow's files (rule ``summary_report``).
 
     Parameters
@@ -344,6 +366,9 @@ def report_from_files(resolved, table, cubes=(), lincov=(), budget=None, maxima=
     maxima : str, Path or None
         The maxima CSV (:func:`lunarnav.tables.write_maxima`): adds
         :func:`maxima_markdown`.
+    sites : str, Path or None
+        The sites table (:func:`lunarnav.sites.write_sites`): if this scenario is one of
+        its rows, adds :func:`lunarnav.sites.sites_markdown` (every site beside this one).
 
     Returns
     -------
@@ -360,6 +385,12 @@ def report_from_files(resolved, table, cubes=(), lincov=(), budget=None, maxima=
         sections.append(lincov_markdown(comparison, pd.read_csv(budget, keep_default_na=True)))
     if maxima:
         sections.append(maxima_markdown(pd.read_csv(maxima)))
+    if sites:
+        st = pd.read_csv(sites)
+        if (st["scenario"] == resolved["name"]).any():
+            sections.append(
+                sites_markdown(st, title="This site beside the others (the paper's IMU)", link=SITES_REPORT)
+            )
     files = scenario_outputs(resolved["name"], list(resolved["tracks"]))
     files.pop(REPORT_LABEL)
     return scenario_report(df, resolved, files=files, sections=sections or None)

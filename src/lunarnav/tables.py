@@ -49,7 +49,9 @@ __all__ = [
     "budget_table",
     "budget_sum_error",
     "write_budget",
+    "lincov_position_sigma",
     "lincov_comparison",
+    "axis_column",
     "MAXIMA_QUANTILES",
     "maxima_table",
     "observed_maxima",
@@ -121,7 +123,9 @@ def summary_table(cubes, scenario="", bounds=None):
     Returns
     -------
     pandas.DataFrame
-        One row per track and axis (east, north, up, horizontal); values in km and hours:
+        One row per track and axis (east, north, up, horizontal); ``error_frame``: the
+        cube's ``error_frame`` attribute (``enu`` or ``grid``: the axes east/north are
+        then grid east/north, :func:`lunarnav.navigation_errors.axis_label`); values in km and hours:
         ``max_abs_km`` (over all histories and times), ``t_max_h``, ``history_max``,
         ``paper_bound_km``, ``ratio_to_paper``, ``verdict``, ``rms_end_km`` (across
         histories at the last time), and ``p50_<t>_km``, ``p95_<t>_km``, ``p99_<t>_km``
@@ -135,6 +139,7 @@ def summary_table(cubes, scenario="", bounds=None):
         hist = st["history"]
         checks = st["checkpoints"]
         at = st["at_checkpoint"]  # (n_hist, n_checks, 3) m
+        frame = str(cube.attrs.get("error_frame", "enu"))
         # the paper's bounds hold for its 6-h runs only (paper_bounds); explicit bounds always
         tb = (paper_bounds(track, float(t[-1] - t[0])) if bounds is None else bounds.get(track)) or {}
         for axis in AXES:
@@ -152,6 +157,7 @@ def summary_table(cubes, scenario="", bounds=None):
                 "scenario": scenario,
                 "track": track,
                 "axis": axis,
+                "error_frame": frame,
                 "histories": int(hist.size),
                 "max_abs_km": vmax,
                 "t_max_h": float(tv[k]) / HOUR,
@@ -236,8 +242,34 @@ def _percentile_columns(df):
     return [c for c in df.columns if c.startswith("p") and c.endswith("_km") and c[1:3].isdigit()]
 
 
+def axis_column(df):
+    """``df`` with its ``axis`` cells named in each row's error frame (``grid east`` ...).
+
+    The frame is the row's ``error_frame`` (from the files' attribute; ``enu`` if the
+    column is missing, as in tables written before it existed).
+    """
+    if "error_frame" not in df.columns:
+        return df
+    out = df.copy()
+    out["axis"] = [_errors.axis_label(a, f) for a, f in zip(df["axis"], df["error_frame"])]
+    return out
+
+
+def _frame_note(df):
+    """A sentence on the grid frame if some rows use it, else ``""``."""
+    if "error_frame" not in df.columns or not (df["error_frame"] == "grid").any():
+        return ""
+    tracks = ", ".join(f"`{t}`" for t in dict.fromkeys(df.loc[df["error_frame"] == "grid", "track"]))
+    return (
+        f" Tracks {tracks} come near a pole: their level axes are grid east / grid north "
+        f"({_errors.FRAME_DESCRIPTIONS['grid']}), not the true east/north, which is singular at the pole."
+    )
+
+
 def summary_markdown(df, title=None):
     """Markdown text of a summary table: the paper comparison, then the statistics."""
+    note = _frame_note(df)
+    df = axis_column(df)
     out = []
     if title:
         out += [f"# {title}", ""]
@@ -269,7 +301,7 @@ def summary_markdown(df, title=None):
         ),
         "",
         "Verdict: *agrees* when 0.5 <= max / bound <= 1 (the paper's bounds are its maxima rounded "
-        "up); *smaller* below 0.5; *exceeds* above 1. Axes x/y/z of the paper are east/north/up.",
+        "up); *smaller* below 0.5; *exceeds* above 1. Axes x/y/z of the paper are east/north/up." + note,
         "",
         "## Across-history statistics",
         "",
@@ -284,7 +316,8 @@ def summary_markdown(df, title=None):
         ),
         "",
         "RMS across histories at the last time; percentiles (50/95/99) across histories of "
-        "|error| per axis and of the horizontal error sqrt(east^2 + north^2).",
+        "|error| per axis and of the horizontal error sqrt(east^2 + north^2) (the same in either "
+        "error frame).",
         "",
     ]
     return "\n".join(out)
@@ -309,7 +342,7 @@ BUDGET_RESOLUTION = 1e-12
 _ZERO_NOTE = "zero to first order (below the LinCov's numerical resolution)"
 
 
-def _lincov_sigma(ds):
+def lincov_position_sigma(ds):
     """(t [s] (n_time,), position_sigma [m] (n_time, 3)) of a lincov dataset."""
     sig = ds["position_sigma"].sel(enu=list(ENU)).transpose("time", "enu").values
     return elapsed_seconds(ds), np.asarray(sig, dtype=float)
@@ -345,7 +378,7 @@ def budget_table(budgets, lincovs, scenario=""):
     """
     rows = []
     for track, per_source in budgets.items():
-        t, total = _lincov_sigma(lincovs[track])
+        t, total = lincov_position_sigma(lincovs[track])
         for src, lc in per_source.items():
             if lc.t.shape != t.shape or np.max(np.abs(lc.t - t)) > 1e-6:
                 raise ValueError(f"budget: {track}/{src} is not on the time grid of the LinCov file")
@@ -434,14 +467,21 @@ def lincov_comparison(cubes, lincovs):
         Per track, axis (east, north) and checkpoint (:func:`checkpoint_times` of the
         cube): ``lincov_sigma_m``, ``mc_std_m`` (sample std across histories, ddof = 1;
         NaN for one history), ``ratio`` (``mc_std_m / lincov_sigma_m``), ``histories``
-        and ``ratio_se`` (the relative standard error of a Gaussian sample std,
-        ``1 / sqrt(2 (N - 1))``).
+        ``ratio_se`` (the relative standard error of a Gaussian sample std,
+        ``1 / sqrt(2 (N - 1))``) and ``error_frame`` (the LinCov file's attribute, which
+        must equal the cube's).
     """
     rows = []
     for track, cube in cubes.items():
         st = cube_statistics(cube)
         at = st["at_checkpoint"]
-        t_lc, sig = _lincov_sigma(lincovs[track])
+        t_lc, sig = lincov_position_sigma(lincovs[track])
+        frame = str(lincovs[track].attrs.get("error_frame", "enu"))
+        if frame != str(cube.attrs.get("error_frame", "enu")):
+            raise ValueError(
+                f"lincov comparison: {track}: the cube's errors are in the {cube.attrs.get('error_frame')} "
+                f"frame, the LinCov's in {frame}; rerun both"
+            )
         n = at.shape[0]
         for c, tc in enumerate(st["checkpoints"]):
             kl = int(np.argmin(np.abs(t_lc - tc)))
@@ -460,6 +500,7 @@ def lincov_comparison(cubes, lincovs):
                         "ratio": mc / lc if lc > 0 else math.nan,
                         "histories": n,
                         "ratio_se": 1.0 / math.sqrt(2 * (n - 1)) if n > 1 else math.nan,
+                        "error_frame": frame,
                     }
                 )
     return pd.DataFrame(rows)

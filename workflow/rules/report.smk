@@ -8,6 +8,8 @@ rule summary_report:
         lincov=scenario_lincov,
         budget="results/budget/{scenario}/budget.csv",
         maxima="results/tables/{scenario}/maxima.csv",
+        # site scenarios (lunarnav.sites.is_site_scenario): every site beside this one
+        sites=lambda w: sites_table_input(w) if w.scenario in SITE_SCENARIOS else [],
     output:
         report(
             "results/{scenario}/REPORT.md",

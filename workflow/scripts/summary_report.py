@@ -4,7 +4,8 @@ Outside Snakemake, with the rule's own input, output and params (:func:`_helpers
 
     python workflow/scripts/summary_report.py scenario=paper
 
-The summary table, the cubes, LinCov files, budget and maxima CSVs of the scenario go in;
+The summary table, the cubes, LinCov files, budget and maxima CSVs of the scenario (and,
+for a site scenario, the sites table) go in;
 :func:`lunarnav.report.report_from_files` writes the text.
 """
 
@@ -25,6 +26,7 @@ def main(job):
         lincov=job.input.lincov,
         budget=job.input.budget,
         maxima=job.input.maxima,
+        sites=job.input.sites[0] if job.input.sites else None,
     )
     with atomic_path(job.output[0]) as tmp:
         tmp.write_text(text)

@@ -1,0 +1,119 @@
+# 12. The paper's IMU at every site, side by side (lunarnav.sites): one row per site
+#     scenario (the paper's IMU on circle/straight tracks anywhere) and track, from the
+#     cubes and LinCov files; every site scenario's REPORT.md embeds the table. The
+#     sites report adds the LinCov latitude sweeps (center_lat_deg only) when configured.
+from lunarnav import sites as lsites
+
+SITE_SCENARIOS = [
+    name
+    for name, sc in SCENARIOS.items()
+    if lsites.is_site_scenario(lscen.resolved_config(sc))
+]
+LATITUDE_SWEEPS = [
+    name for name, sw in SWEEPS.items() if lsites.is_latitude_sweep(sw.definition())
+]
+SITES_OUTPUTS = (
+    [llayout.SITES_TABLE, llayout.SITES_TABLE_MD, llayout.SITES_REPORT]
+    if SITE_SCENARIOS
+    else []
+) + [llayout.sweep_report(s) for s in LATITUDE_SWEEPS]
+
+
+def site_files(kind):
+    return [
+        f"results/{kind}/{name}/{t}.nc"
+        for name in SITE_SCENARIOS
+        for t in SCENARIOS[name].track_names
+    ]
+
+
+def sites_table_input(wildcards):
+    """The sites table, for the reports of site scenarios and latitude sweeps."""
+    return [llayout.SITES_TABLE] if SITE_SCENARIOS else []
+
+
+rule sites_table:
+    input:
+        code=LIBRARY_CODE,
+        cubes=site_files("cubes"),
+        lincov=site_files("lincov"),
+    output:
+        csv=report(
+            llayout.SITES_TABLE,
+            caption="../report/sites.rst",
+            category="Sites",
+            labels={"table": "sites side by side", "format": "csv"},
+        ),
+        md=report(
+            llayout.SITES_TABLE_MD,
+            caption="../report/sites.rst",
+            category="Sites",
+            labels={"table": "sites side by side", "format": "md"},
+        ),
+    log:
+        "results/logs/sites/table.log",
+    conda:
+        "../envs/lunarnav.yaml"
+    resources:
+        runtime=job_resource("sites_table", "runtime"),
+        mem_mb=job_resource("sites_table", "mem_mb"),
+        cpus_per_task=job_resource("sites_table", "cpus_per_task"),
+    params:
+        order=SITE_SCENARIOS,
+        reference="paper",
+    script:
+        "../scripts/sites_table.py"
+
+
+rule sites_report:
+    input:
+        code=LIBRARY_CODE,
+        table=llayout.SITES_TABLE,
+        latitude=[f"results/sweeps/{s}/summary.csv" for s in LATITUDE_SWEEPS],
+    output:
+        report(
+            llayout.SITES_REPORT,
+            caption="../report/sites.rst",
+            category="Sites",
+            labels={"report": "sites side by side"},
+        ),
+    log:
+        "results/logs/sites/report.log",
+    conda:
+        "../envs/lunarnav.yaml"
+    resources:
+        runtime=job_resource("sites_report", "runtime"),
+        mem_mb=job_resource("sites_report", "mem_mb"),
+        cpus_per_task=job_resource("sites_report", "cpus_per_task"),
+    params:
+        sweeps=LATITUDE_SWEEPS,
+    script:
+        "../scripts/sites_report.py"
+
+
+# The REPORT.md of a latitude sweep: its table against latitude and the physics.
+rule latitude_report:
+    input:
+        code=LIBRARY_CODE,
+        summary="results/sweeps/{sweep}/summary.csv",
+        sites=sites_table_input,
+    output:
+        report(
+            "results/sweeps/{sweep}/REPORT.md",
+            caption="../report/latitude_report.rst",
+            category="Sweeps",
+            subcategory="{sweep}",
+            labels={"sweep": "{sweep}", "content": "report"},
+        ),
+    log:
+        "results/logs/sweeps/{sweep}/report.log",
+    wildcard_constraints:
+        sweep="|".join(re.escape(s) for s in LATITUDE_SWEEPS) or "(?!x)x",
+    conda:
+        "../envs/lunarnav.yaml"
+    resources:
+        runtime=job_resource("latitude_report", "runtime"),
+        mem_mb=job_resource("latitude_report", "mem_mb"),
+        cpus_per_task=job_resource("latitude_report", "cpus_per_task"),
+    script:
+        "../scripts/latitude_report.py"

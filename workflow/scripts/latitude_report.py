@@ -1,0 +1,31 @@
+"""Rule ``latitude_report``: a LinCov sweep over site latitude -> results/sweeps/{sweep}/REPORT.md.
+
+Outside Snakemake, with the rule's own input and output (:func:`_helpers.mock_snakemake`)::
+
+    python workflow/scripts/latitude_report.py sweep=latitude
+"""
+
+import _helpers
+
+snakemake = _helpers.prepare(globals(), "latitude_report")
+
+import pandas as pd  # noqa: E402
+
+from lunarnav import sites  # noqa: E402
+from lunarnav.netcdf import atomic_path  # noqa: E402
+
+
+def main(job):
+    log = _helpers.configure_logging(job)
+    rows = sites.latitude_rows(pd.read_csv(job.input.summary))
+    table = pd.read_csv(job.input.sites[0]) if job.input.sites else None
+    text = sites.latitude_markdown(
+        rows, table, title=f"Sweep `{job.wildcards.sweep}`: LinCov against site latitude"
+    )
+    with atomic_path(job.output[0]) as tmp:
+        tmp.write_text(text)
+    log.info("wrote %s", job.output[0])
+
+
+if __name__ == "__main__":
+    main(snakemake)
