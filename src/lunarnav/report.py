@@ -377,7 +377,7 @@ def report_from_files(resolved, table, cubes=(), lincov=(), budget=None, maxima=
         (:func:`lunarnav.layout.scenario_outputs`).
     """
     df = pd.read_csv(table, keep_default_na=True)
-    df["verdict"] = df["verdict"].fillna("")
+    df["verdict"] = df["verdict"].astype(object).where(df["verdict"].notna(), "")
     sections = []
     if cubes and lincov and budget:
         by_track = _by_track(cubes, cubes=True)

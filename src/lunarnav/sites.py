@@ -185,6 +185,11 @@ def _with_reference(df, reference):
     return df
 
 
+def _kind_rank(cube, track):
+    kind = json.loads(cube.attrs["lunarnav_scenario"])["tracks"][track]["kind"]
+    return SITE_TRACK_KINDS.index(kind) if kind in SITE_TRACK_KINDS else len(SITE_TRACK_KINDS)
+
+
 def sites_table(cube_paths, lincov_paths, order=None, reference="paper"):
     """The sites table from the workflow's files (rule ``sites_table``).
 
@@ -202,7 +207,7 @@ def sites_table(cube_paths, lincov_paths, order=None, reference="paper"):
     Returns
     -------
     pandas.DataFrame
-        :data:`SITE_COLUMNS`, one row per scenario and track.
+        :data:`SITE_COLUMNS`, one row per scenario and track (circle before straight).
     """
     cubes, lincovs = {}, {}
     for path in cube_paths:
@@ -218,7 +223,9 @@ def sites_table(cube_paths, lincov_paths, order=None, reference="paper"):
     for name in names:
         if name not in cubes:
             raise ValueError(f"sites: no cube of scenario {name!r} among the inputs")
-        rows += site_rows(cubes[name], lincovs.get(name, {}))
+        # tracks in the paper's order (circle, then straight), then by name
+        by_kind = sorted(cubes[name].items(), key=lambda kv: (_kind_rank(kv[1], kv[0]), kv[0]))
+        rows += site_rows(dict(by_kind), lincovs.get(name, {}))
     df = pd.DataFrame(rows, columns=list(SITE_COLUMNS[:-1]))
     return _with_reference(df, reference)[list(SITE_COLUMNS)]
 
