@@ -11,11 +11,14 @@ Schuler loop does not depend on latitude (the pole within 1 % of the equator).
 import json
 import math
 import re
+import shutil
 
 import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
+import yaml
+from conftest import ROOT, make_workdir, planned_outputs, snakemake
 
 from lunarnav import (
     archive,
@@ -273,3 +276,83 @@ def test_site_scenarios_are_the_papers_imu_on_its_tracks():
     assert not sites.is_site_scenario(res["b"])
     assert not sites.is_site_scenario(res["c"])
     assert json.loads(json.dumps(res["a"]))["tracks"]["circle-south-pole"]["center_lat_deg"] == -90
+
+
+# ---------------------------------------------------------------------- workflow
+TINY_SITES = {
+    "seed": 3,
+    "epoch": EPOCH,
+    "maxima_histories": 0,
+    "scenarios": {
+        "paper": {
+            "tracks": ["circle", "straight"],
+            "histories": 2,
+            "duration_h": 1 / 6,
+            "histories_per_job": 2,
+        },
+        "pole": {
+            "tracks": ["circle-south-pole", "straight-south-pole"],
+            "histories": 2,
+            "duration_h": 1 / 6,
+            "histories_per_job": 2,
+        },
+        "parked": {"tracks": ["static"], "histories": 2, "duration_h": 1 / 6, "histories_per_job": 2},
+    },
+    "sweeps": {
+        "lat": {
+            "base": "paper",
+            "method": "lincov",
+            "tracks": ["circle"],
+            "grid": {"center_lat_deg": [-90, 0]},
+        }
+    },
+}
+
+
+@pytest.mark.slow
+def test_workflow_builds_the_sites_reports(tmp_path):
+    """A tiny study: the sites table, the scenario REPORTs embedding it (grid labels at the
+    pole), the latitude sweep's REPORT and the sites REPORT, all from the run's files."""
+    work = make_workdir(tmp_path, TINY_SITES)
+    targets = ["results/sites/REPORT.md", "results/pole/REPORT.md", "results/paper/REPORT.md"]
+    targets += ["results/parked/REPORT.md", "results/sweeps/lat/REPORT.md"]
+    snakemake(work, "--cores", "2", *targets)
+    table = pd.read_csv(work / "results/sites/summary.csv")
+    assert list(table["scenario"]) == ["paper", "paper", "pole", "pole"]  # not the parked rover
+    assert list(table["track"][:2]) == ["circle", "straight"]
+    assert list(table["error_frame"]) == ["enu", "enu", "grid", "grid"]
+    # the paper rows from the cube's stored errors (the default storage: every 10 s, float32)
+    cube = netcdf.open_archive(work / "results/cubes/paper/circle.nc", decode_times=False)
+    e = cube["position_error"].sel(enu=["east", "north"]).values
+    end = np.hypot(e[:, 0, -1], e[:, 1, -1]).max() / KM
+    assert table.loc[0, "at_h"] == pytest.approx(1 / 6)
+    assert table.loc[0, "mc_max_horizontal_at_km"] == pytest.approx(end, rel=1e-5)
+    with xr.open_dataset(work / "results/lincov/paper/circle.nc", decode_times=False) as lc:
+        s = lc["position_sigma"].sel(enu=["east", "north"]).values[:, -1]
+    assert table.loc[0, "lincov_horizontal_1sigma_km"] == pytest.approx(math.hypot(*s) / KM, rel=1e-9)
+    pole = (work / "results/pole/REPORT.md").read_text()
+    cells = _axis_cells(pole, ["circle-south-pole", "straight-south-pole"])
+    assert {"grid east", "grid north"} <= set(cells) and not {"east", "north"} & set(cells)
+    assert "This site beside the others" in pole and "results/sites/REPORT.md" in pole
+    assert "This site beside the others" in (work / "results/paper/REPORT.md").read_text()
+    assert "This site beside the others" not in (work / "results/parked/REPORT.md").read_text()
+    lat = (work / "results/sweeps/lat/REPORT.md").read_text()
+    summary = pd.read_csv(work / "results/sweeps/lat/summary.csv")
+    eq = float(summary.loc[summary["center_lat_deg"] == 0, "horizontal_1sigma_final_m"].iloc[0])
+    assert f"circle {eq / KM:.3f} km at 0 deg" in lat
+    assert "Why latitude hardly matters" in lat
+    assert "Sweep `lat`" in (work / "results/sites/REPORT.md").read_text()
+
+
+@pytest.mark.slow
+def test_default_run_plans_the_sites_table_and_extras_add_connecting_ridge(tmp_path):
+    cfg = yaml.safe_load((ROOT / "config/config.yaml").read_text())
+    work = make_workdir(tmp_path, cfg)
+    shutil.copy(ROOT / "config/extras.yaml", work / "config/extras.yaml")
+    out, _ = planned_outputs(work, "--cores", "2")
+    for p in ("results/sites/summary.csv", "results/sites/summary.md", "results/sites/REPORT.md"):
+        assert p in out
+    assert not any("connecting-ridge" in p for p in out)
+    out, proc = planned_outputs(work, "--cores", "2", "--configfile", "config/extras.yaml")
+    assert "results/cubes/connecting-ridge/circle-connecting-ridge.nc" in out
+    assert "results/sweeps/latitude/REPORT.md" in out and "results/sites/REPORT.md" in out

@@ -103,6 +103,7 @@ RESERVED_NAMES = frozenset(
         "sky",
         "aiding",
         "allan",
+        "sites",
         "benchmarks",
     }
 )
