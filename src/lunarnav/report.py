@@ -389,7 +389,12 @@ def report_from_files(resolved, table, cubes=(), lincov=(), budget=None, maxima=
         st = pd.read_csv(sites)
         if (st["scenario"] == resolved["name"]).any():
             sections.append(
-                sites_markdown(st, title="This site beside the others (the paper's IMU)", link=SITES_REPORT)
+                sites_markdown(
+                    st,
+                    title="This site beside the others (the paper's IMU)",
+                    link=SITES_REPORT,
+                    highlight=resolved["name"],
+                )
             )
     files = scenario_outputs(resolved["name"], list(resolved["tracks"]))
     files.pop(REPORT_LABEL)

@@ -199,7 +199,7 @@ def sites_table(cube_paths, lincov_paths, order=None, reference="paper"):
         Cubes and LinCov files of the site scenarios, any order; each file names its
         scenario and track in its attributes.
     order : sequence of str or None
-        Scenario order of the rows (default: as first met).
+        Scenario order of the rows (default: as first met); the reference comes first.
     reference : str
         Scenario whose tracks the ``lincov_relative_to_reference`` column compares with
         (the paper's site).
@@ -219,6 +219,7 @@ def sites_table(cube_paths, lincov_paths, order=None, reference="paper"):
         name = json.loads(ds.attrs["lunarnav_scenario"])["name"]
         lincovs.setdefault(name, {})[ds.attrs["lunarnav_track"]] = ds
     names = list(order) if order is not None else list(cubes)
+    names = [n for n in names if n == reference] + [n for n in names if n != reference]
     rows = []
     for name in names:
         if name not in cubes:
@@ -247,7 +248,7 @@ def _site_text(lat, lon):
     return f"{abs(lat):g} {ns}, {abs(lon):g} {ew}"
 
 
-def sites_markdown(df, title=None, level=2, link=None, physics=True):
+def sites_markdown(df, title=None, level=2, link=None, physics=True, highlight=None):
     """The sites section: Monte Carlo and LinCov horizontal error per site and track.
 
     Parameters
@@ -262,6 +263,8 @@ def sites_markdown(df, title=None, level=2, link=None, physics=True):
         A path to the full sites report, named at the end.
     physics : bool
         Add the paragraph on latitude (:func:`latitude_physics`).
+    highlight : str or None
+        A scenario whose rows are set in bold (the report's own).
 
     Returns
     -------
@@ -269,6 +272,7 @@ def sites_markdown(df, title=None, level=2, link=None, physics=True):
     """
     d = df.copy()
     d["site"] = [_site_text(a, b) for a, b in zip(d["center_lat_deg"], d["center_lon_deg"])]
+    d["scenario"] = [f"**{s}**" if s == highlight else s for s in d["scenario"]]
     d["frame"] = [_FRAME_SHORT[f] for f in d["error_frame"]]
     d["relative"] = [
         "-" if not np.isfinite(x) else f"{100 * x:+.2f} %" for x in d["lincov_relative_to_reference"]
@@ -283,8 +287,8 @@ def sites_markdown(df, title=None, level=2, link=None, physics=True):
         f"largest horizontal error sqrt(e^2 + n^2) over the Monte Carlo histories at {at_text} and over "
         "the whole run, and the LinCov horizontal 1- and 3-sigma at the same time. Built from the cubes "
         f"and LinCov files (`{SITES_TABLE}`); the error frame is the files' `error_frame` "
-        "attribute. Horizontal magnitudes are the same in either frame; only the split between the two "
-        "level axes differs (grid: " + FRAME_DESCRIPTIONS["grid"] + ").",
+        "attribute; near a pole it is " + FRAME_DESCRIPTIONS["grid"] + ". Horizontal magnitudes are "
+        "the same in either frame; only the split between the two level axes differs.",
         "",
         to_markdown(
             d,
@@ -461,6 +465,7 @@ def latitude_markdown(rows, sites=None, title=None):
         index="center_lat_deg", columns="track", values="horizontal_1sigma_final_km", sort=False
     ).reset_index()
     tracks = [c for c in wide.columns if c != "center_lat_deg"]
+    wide["latitude"] = [f"{x:g}" for x in wide["center_lat_deg"]]
     rel = rows.pivot_table(index="center_lat_deg", columns="track", values="relative_to_equator", sort=False)
     for tr in tracks:
         wide[f"{tr}_rel"] = [f"{100 * rel.loc[lat, tr]:+.2f} %" for lat in wide["center_lat_deg"]]
@@ -474,7 +479,7 @@ def latitude_markdown(rows, sites=None, title=None):
         "",
         to_markdown(
             wide,
-            ["center_lat_deg", *[c for tr in tracks for c in (tr, f"{tr}_rel")]],
+            ["latitude", *[c for tr in tracks for c in (tr, f"{tr}_rel")]],
             ["latitude [deg]", *[h for tr in tracks for h in (f"{tr} [km]", f"{tr} vs the equator")]],
         ),
         "",

@@ -261,8 +261,8 @@ def _frame_note(df):
         return ""
     tracks = ", ".join(f"`{t}`" for t in dict.fromkeys(df.loc[df["error_frame"] == "grid", "track"]))
     return (
-        f" Tracks {tracks} come near a pole: their level axes are grid east / grid north "
-        f"({_errors.FRAME_DESCRIPTIONS['grid']}), not the true east/north, which is singular at the pole."
+        f" Tracks {tracks} come near a pole: their axes are {_errors.FRAME_DESCRIPTIONS['grid']}, "
+        "not the true east/north, which is singular at the pole."
     )
 
 
