@@ -226,3 +226,36 @@ def sky_outputs():
         for t in SCENARIOS[name].track_names:
             out += [f"results/sky/{name}/{t}.nc", f"results/sky/{name}/{t}.png"]
     return out
+
+
+# ---- the sites comparison (sites.smk, lunarnav.sites) ----
+from lunarnav import sites as lsites
+
+SITE_SCENARIOS = [
+    name
+    for name, sc in SCENARIOS.items()
+    if lsites.is_site_scenario(lscen.resolved_config(sc))
+]
+LATITUDE_SWEEPS = [
+    name
+    for name, sw in STUDY.sweeps.items()
+    if lsites.is_latitude_sweep(sw.definition())
+]
+SITES_OUTPUTS = (
+    [llayout.SITES_TABLE, llayout.SITES_TABLE_MD, llayout.SITES_REPORT]
+    if SITE_SCENARIOS
+    else []
+) + [llayout.sweep_report(s) for s in LATITUDE_SWEEPS]
+
+
+def site_files(kind):
+    return [
+        f"results/{kind}/{name}/{t}.nc"
+        for name in SITE_SCENARIOS
+        for t in SCENARIOS[name].track_names
+    ]
+
+
+def sites_table_input(wildcards):
+    """The sites table, for the reports of site scenarios and latitude sweeps."""
+    return [llayout.SITES_TABLE] if SITE_SCENARIOS else []

@@ -2,36 +2,6 @@
 #     scenario (the paper's IMU on circle/straight tracks anywhere) and track, from the
 #     cubes and LinCov files; every site scenario's REPORT.md embeds the table. The
 #     sites report adds the LinCov latitude sweeps (center_lat_deg only) when configured.
-from lunarnav import sites as lsites
-
-SITE_SCENARIOS = [
-    name
-    for name, sc in SCENARIOS.items()
-    if lsites.is_site_scenario(lscen.resolved_config(sc))
-]
-LATITUDE_SWEEPS = [
-    name for name, sw in SWEEPS.items() if lsites.is_latitude_sweep(sw.definition())
-]
-SITES_OUTPUTS = (
-    [llayout.SITES_TABLE, llayout.SITES_TABLE_MD, llayout.SITES_REPORT]
-    if SITE_SCENARIOS
-    else []
-) + [llayout.sweep_report(s) for s in LATITUDE_SWEEPS]
-
-
-def site_files(kind):
-    return [
-        f"results/{kind}/{name}/{t}.nc"
-        for name in SITE_SCENARIOS
-        for t in SCENARIOS[name].track_names
-    ]
-
-
-def sites_table_input(wildcards):
-    """The sites table, for the reports of site scenarios and latitude sweeps."""
-    return [llayout.SITES_TABLE] if SITE_SCENARIOS else []
-
-
 rule sites_table:
     input:
         code=LIBRARY_CODE,
