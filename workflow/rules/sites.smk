@@ -1,4 +1,4 @@
-# 12. The paper's IMU at every site, side by side (lunarnav.sites): one row per site
+# 11. The paper's IMU at every site, side by side (lunarnav.sites): one row per site
 #     scenario (the paper's IMU on circle/straight tracks anywhere) and track, from the
 #     cubes and LinCov files; every site scenario's REPORT.md embeds the table. The
 #     sites report adds the LinCov latitude sweeps (center_lat_deg only) when configured.
