@@ -63,7 +63,8 @@ Edges: ``scenario`` (config resolution), ``sky_scenario`` (the ``sky:`` config b
 ``sweeps`` (parameter grids of scenarios),
 ``replay`` (rebuild archived IMU data), ``netcdf`` (atomic NetCDF I/O, CF/ACDD metadata,
 provenance), ``products`` (the file schemas), ``tables`` (pandas tables), ``report``
-(REPORT.md text), ``plots`` (matplotlib).
+(REPORT.md text), ``sites`` (the paper's IMU at every site side by side, the latitude
+section), ``plots`` (matplotlib).
 """
 
 __version__ = "0.1.0"
