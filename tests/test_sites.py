@@ -206,8 +206,16 @@ def _report_text(files, table, tmp_path, name):
     lcs = {netcdf.open_archive(p).attrs["lunarnav_track"]: netcdf.open_archive(p) for p in f["lincov"]}
     df = tables.summary_table(cubes, scenario=name)
     tables.write_summary(df, tmp_path / f"{name}.csv", tmp_path / f"{name}.md")
-    sites.write_sites(table, tmp_path / "sites.csv", tmp_path / "sites.md")
-    text = report.report_from_files(f["resolved"], tmp_path / f"{name}.csv", sites=tmp_path / "sites.csv")
+    ref = files["paper"] if name != "paper" else {"cubes": [], "lincov": []}
+    text = report.report_from_files(
+        f["resolved"],
+        tmp_path / f"{name}.csv",
+        cubes=f["cubes"],
+        lincov=f["lincov"],
+        site=True,
+        reference_cubes=ref["cubes"],
+        reference_lincov=ref["lincov"],
+    )
     budget = pd.DataFrame(columns=["track", "axis", "time_h", "source", "share", "sigma_m"])
     text += report.lincov_markdown(tables.lincov_comparison(cubes, lcs), budget)
     return text
@@ -232,7 +240,12 @@ def test_grid_scenario_report_says_grid_east_north(files, table, tmp_path):
     assert {"grid east", "grid north"} <= set(cells)
     assert not {"east", "north"} & set(cells)
     assert re.search(r"straight-south-pole \(figure|circle-south-pole", pole)
-    assert "This site beside the others" in pole and "grid east/grid north" in pole
+    assert "This site beside the paper's" in pole and "grid east/grid north" in pole
+    # the section's rows: the paper's site first, then this one (bold), as in the sites table
+    rows = [line for line in pole.splitlines() if line.startswith(("| paper ", "| **south-pole**"))]
+    assert [r.split("|")[1].strip() for r in rows] == ["paper", "paper", "**south-pole**", "**south-pole**"]
+    for line, (_, want) in zip(rows, table[table["scenario"].isin(["paper", "south-pole"])].iterrows()):
+        assert f"| {want['lincov_horizontal_1sigma_km']:.3f} |" in line
     paper = _report_text(files, table, tmp_path, "paper")
     cells = _axis_cells(paper, SITE_TRACKS["paper"])
     assert {"east", "north"} <= set(cells) and not any(c.startswith("grid") for c in cells)
@@ -333,9 +346,10 @@ def test_workflow_builds_the_sites_reports(tmp_path):
     pole = (work / "results/pole/REPORT.md").read_text()
     cells = _axis_cells(pole, ["circle-south-pole", "straight-south-pole"])
     assert {"grid east", "grid north"} <= set(cells) and not {"east", "north"} & set(cells)
-    assert "This site beside the others" in pole and "results/sites/REPORT.md" in pole
-    assert "This site beside the others" in (work / "results/paper/REPORT.md").read_text()
-    assert "This site beside the others" not in (work / "results/parked/REPORT.md").read_text()
+    assert "This site beside the paper's" in pole and "results/sites/REPORT.md" in pole
+    assert "| paper | circle |" in pole  # the paper's site beside it
+    assert "This site beside the paper's" in (work / "results/paper/REPORT.md").read_text()
+    assert "This site beside the paper's" not in (work / "results/parked/REPORT.md").read_text()
     lat = (work / "results/sweeps/lat/REPORT.md").read_text()
     summary = pd.read_csv(work / "results/sweeps/lat/summary.csv")
     eq = float(summary.loc[summary["center_lat_deg"] == 0, "horizontal_1sigma_final_m"].iloc[0])

@@ -131,7 +131,10 @@ def test_changing_one_scenario_reruns_only_what_depends_on_it(study, tmp_path):
     changed = tmp_path / "changed.yaml"
     changed.write_text(yaml.safe_dump(config))
     outputs, _ = planned_outputs(study, "--configfile", str(changed))
-    assert outputs and all("/other/" in p or p.startswith("results/other/") for p in outputs), outputs
+    # ... and the study-level sites comparison, which holds every site scenario (lunarnav.sites)
+    assert outputs and all(
+        "/other/" in p or p.startswith(("results/other/", "results/sites/")) for p in outputs
+    ), outputs
     assert not any(p.startswith("results/tracks/") or p.startswith("results/noise/") for p in outputs), (
         outputs
     )

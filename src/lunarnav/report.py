@@ -17,7 +17,7 @@ from .layout import REPORT_LABEL, SITES_REPORT, scenario_outputs
 from .navigation_errors import axis_label
 from .netcdf import open_archive, open_cube_index
 from .paper import PAPER_BOUNDS_KM, PAPER_FIGURES
-from .sites import sites_markdown
+from .sites import REFERENCE_SCENARIO, sites_markdown, sites_table
 from .tables import axis_column, checkpoint_label, lincov_comparison, summary_markdown, to_markdown
 
 __all__ = ["scenario_report", "lincov_markdown", "maxima_markdown", "report_from_files"]
@@ -349,7 +349,17 @@ def _by_track(paths, cubes=False):
     return out
 
 
-def report_from_files(resolved, table, cubes=(), lincov=(), budget=None, maxima=None, sites=None):
+def report_from_files(
+    resolved,
+    table,
+    cubes=(),
+    lincov=(),
+    budget=None,
+    maxima=None,
+    site=False,
+    reference_cubes=(),
+    reference_lincov=(),
+):
     """The scenario report from the workflow's files (rule ``summary_report``).
 
     Parameters
@@ -366,9 +376,13 @@ def report_from_files(resolved, table, cubes=(), lincov=(), budget=None, maxima=
     maxima : str, Path or None
         The maxima CSV (:func:`lunarnav.tables.write_maxima`): adds
         :func:`maxima_markdown`.
-    sites : str, Path or None
-        The sites table (:func:`lunarnav.sites.write_sites`): if this scenario is one of
-        its rows, adds :func:`lunarnav.sites.sites_markdown` (every site beside this one).
+    site : bool
+        A site scenario (:func:`lunarnav.sites.is_site_scenario`): adds
+        :func:`lunarnav.sites.sites_markdown` of its tracks beside those of the paper's
+        site, built from ``cubes``, ``lincov`` and the reference scenario's files.
+    reference_cubes, reference_lincov : sequence of str or Path
+        The cubes and LinCov files of :data:`lunarnav.sites.REFERENCE_SCENARIO` (empty
+        for the reference itself or when the study has none).
 
     Returns
     -------
@@ -385,17 +399,20 @@ def report_from_files(resolved, table, cubes=(), lincov=(), budget=None, maxima=
         sections.append(lincov_markdown(comparison, pd.read_csv(budget, keep_default_na=True)))
     if maxima:
         sections.append(maxima_markdown(pd.read_csv(maxima)))
-    if sites:
-        st = pd.read_csv(sites)
-        if (st["scenario"] == resolved["name"]).any():
-            sections.append(
-                sites_markdown(
-                    st,
-                    title="This site beside the others (the paper's IMU)",
-                    link=SITES_REPORT,
-                    highlight=resolved["name"],
-                )
+    if site and cubes and lincov:
+        st = sites_table(
+            [*cubes, *reference_cubes],
+            [*lincov, *reference_lincov],
+            order=[REFERENCE_SCENARIO, resolved["name"]] if reference_cubes else [resolved["name"]],
+        )
+        sections.append(
+            sites_markdown(
+                st,
+                title="This site beside the paper's (the paper's IMU)",
+                link=SITES_REPORT,
+                highlight=resolved["name"],
             )
+        )
     files = scenario_outputs(resolved["name"], list(resolved["tracks"]))
     files.pop(REPORT_LABEL)
     return scenario_report(df, resolved, files=files, sections=sections or None)

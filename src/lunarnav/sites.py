@@ -32,6 +32,7 @@ from .tables import cube_statistics, lincov_position_sigma, to_markdown
 
 __all__ = [
     "SITE_TRACK_KINDS",
+    "REFERENCE_SCENARIO",
     "COMPARE_TIME_H",
     "SITE_COLUMNS",
     "is_site_scenario",
@@ -49,6 +50,8 @@ __all__ = [
 #: Track shapes of the paper (a 15-km circle, a straight out-and-back): a site scenario runs
 #: only these.
 SITE_TRACK_KINDS = ("circle", "straight")
+#: The scenario of the paper's own site (0 N, 0 E) that the others are compared with.
+REFERENCE_SCENARIO = "paper"
 #: Time [h] of the comparison: the paper's run length (the end of the run if shorter).
 COMPARE_TIME_H = 6.0
 #: Columns of the sites table, in order (lengths in km, times in h, angles in deg).
@@ -190,7 +193,7 @@ def _kind_rank(cube, track):
     return SITE_TRACK_KINDS.index(kind) if kind in SITE_TRACK_KINDS else len(SITE_TRACK_KINDS)
 
 
-def sites_table(cube_paths, lincov_paths, order=None, reference="paper"):
+def sites_table(cube_paths, lincov_paths, order=None, reference=REFERENCE_SCENARIO):
     """The sites table from the workflow's files (rule ``sites_table``).
 
     Parameters
@@ -273,6 +276,7 @@ def sites_markdown(df, title=None, level=2, link=None, physics=True, highlight=N
     d = df.copy()
     d["site"] = [_site_text(a, b) for a, b in zip(d["center_lat_deg"], d["center_lon_deg"])]
     d["scenario"] = [f"**{s}**" if s == highlight else s for s in d["scenario"]]
+    d["at"] = [f"{x:g}" for x in d["at_h"]]
     d["frame"] = [_FRAME_SHORT[f] for f in d["error_frame"]]
     d["relative"] = [
         "-" if not np.isfinite(x) else f"{100 * x:+.2f} %" for x in d["lincov_relative_to_reference"]
@@ -286,9 +290,11 @@ def sites_markdown(df, title=None, level=2, link=None, physics=True, highlight=N
         "The paper's IMU (tables 1-3) on its two tracks, centred at each site scenario's site: the "
         f"largest horizontal error sqrt(e^2 + n^2) over the Monte Carlo histories at {at_text} and over "
         "the whole run, and the LinCov horizontal 1- and 3-sigma at the same time. Built from the cubes "
-        f"and LinCov files (`{SITES_TABLE}`); the error frame is the files' `error_frame` "
-        "attribute; near a pole it is " + FRAME_DESCRIPTIONS["grid"] + ". Horizontal magnitudes are "
-        "the same in either frame; only the split between the two level axes differs.",
+        f"and LinCov files (the study-wide table: `{SITES_TABLE}`); the error frame is the files' "
+        "`error_frame` attribute; near a pole it is "
+        + FRAME_DESCRIPTIONS["grid"]
+        + ". Horizontal magnitudes are the same in either frame; only the split between the two "
+        "level axes differs.",
         "",
         to_markdown(
             d,
@@ -298,7 +304,7 @@ def sites_markdown(df, title=None, level=2, link=None, physics=True, highlight=N
                 "site",
                 "frame",
                 "histories",
-                "at_h",
+                "at",
                 "mc_max_horizontal_at_km",
                 "mc_max_horizontal_run_km",
                 "lincov_horizontal_1sigma_km",
@@ -321,7 +327,7 @@ def sites_markdown(df, title=None, level=2, link=None, physics=True, highlight=N
         ),
         "",
     ]
-    ref = d[d["relative"] != "-"]
+    ref = df[np.isfinite(df["lincov_relative_to_reference"])]
     if len(ref):
         worst = ref.loc[ref["lincov_relative_to_reference"].abs().idxmax()]
         out += [
@@ -403,7 +409,8 @@ def latitude_physics(
     psi = None
     if sites is not None and len(sites):
         eq = sites[sites["center_lat_deg"].abs() == sites["center_lat_deg"].abs().min()]
-        psi = float(eq["lincov_heading_1sigma_deg"].max()) * DEG
+        where = eq.loc[eq["lincov_heading_1sigma_deg"].idxmax()]
+        psi = float(where["lincov_heading_1sigma_deg"]) * DEG
     text = (
         "**Why latitude hardly matters.** The Schuler loop on a sphere has the frequency "
         f"sqrt(g/R) = {OMEGA_SCHULER:.3e} rad/s (period {2 * math.pi / OMEGA_SCHULER / 60:.1f} min) at "
@@ -418,8 +425,9 @@ def latitude_physics(
     )
     if psi is not None:
         text += (
-            f", while the LinCov heading 1-sigma at {t_h:g} h is {psi / DEG:.3f} deg (the paper's site, from "
-            f"the LinCov file): a term {100 * psi * ratio:.0f} % of the gyro bias at the equator that "
+            f", while the LinCov heading 1-sigma at {where['at_h']:g} h is {psi / DEG:.3f} deg "
+            f"({where['scenario']}, {where['track']} at {where['center_lat_deg']:g} deg latitude, from the "
+            f"LinCov file): a term {100 * psi * ratio:.0f} % of the gyro bias at the equator that "
             "vanishes at the pole"
         )
     text += (

@@ -239,7 +239,7 @@ SITE_SCENARIOS = [
 LATITUDE_SWEEPS = [
     name
     for name, sw in STUDY.sweeps.items()
-    if lsites.is_latitude_sweep(sw.definition())
+    if lsites.is_latitude_sweep(sw.definition()) and sw.base in SITE_SCENARIOS
 ]
 SITES_OUTPUTS = (
     [llayout.SITES_TABLE, llayout.SITES_TABLE_MD, llayout.SITES_REPORT]
@@ -248,14 +248,19 @@ SITES_OUTPUTS = (
 ) + [llayout.sweep_report(s) for s in LATITUDE_SWEEPS]
 
 
-def site_files(kind):
+def site_files(kind, names=None):
+    """The cubes or the LinCov files (kind: cubes or lincov) of the site scenarios (or of `names`)."""
     return [
         f"results/{kind}/{name}/{t}.nc"
-        for name in SITE_SCENARIOS
+        for name in (SITE_SCENARIOS if names is None else names)
         for t in SCENARIOS[name].track_names
     ]
 
 
-def sites_table_input(wildcards):
-    """The sites table, for the reports of site scenarios and latitude sweeps."""
-    return [llayout.SITES_TABLE] if SITE_SCENARIOS else []
+def reference_files(wildcards, kind):
+    """The paper site's files beside which a site scenario's report puts its own (none
+    for the paper scenario itself, for other scenarios, or without a paper site)."""
+    ref = lsites.REFERENCE_SCENARIO
+    if wildcards.scenario not in SITE_SCENARIOS or wildcards.scenario == ref:
+        return []
+    return site_files(kind, [ref]) if ref in SITE_SCENARIOS else []

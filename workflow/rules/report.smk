@@ -8,8 +8,9 @@ rule summary_report:
         lincov=scenario_lincov,
         budget="results/budget/{scenario}/budget.csv",
         maxima="results/tables/{scenario}/maxima.csv",
-        # site scenarios (lunarnav.sites.is_site_scenario): every site beside this one
-        sites=lambda w: sites_table_input(w) if w.scenario in SITE_SCENARIOS else [],
+        # a site scenario (lunarnav.sites.is_site_scenario) beside the paper's site
+        reference_cubes=lambda w: reference_files(w, "cubes"),
+        reference_lincov=lambda w: reference_files(w, "lincov"),
     output:
         report(
             "results/{scenario}/REPORT.md",
@@ -28,5 +29,6 @@ rule summary_report:
         cpus_per_task=job_resource("summary_report", "cpus_per_task"),
     params:
         scenario=scenario_params,
+        site=lambda w: w.scenario in SITE_SCENARIOS,
     script:
         "../scripts/summary_report.py"

@@ -1,7 +1,9 @@
 # 11. The paper's IMU at every site, side by side (lunarnav.sites): one row per site
 #     scenario (the paper's IMU on circle/straight tracks anywhere) and track, from the
-#     cubes and LinCov files; every site scenario's REPORT.md embeds the table. The
-#     sites report adds the LinCov latitude sweeps (center_lat_deg only) when configured.
+#     cubes and LinCov files, and the sites report (with the LinCov latitude sweeps when
+#     configured). A site scenario's REPORT.md puts its own tracks beside the paper's site
+#     (from the two scenarios' files, rule summary_report) and links to the sites report:
+#     changing one site scenario reruns the study-level comparison, not the other REPORTs.
 rule sites_table:
     input:
         code=LIBRARY_CODE,
@@ -30,7 +32,7 @@ rule sites_table:
         cpus_per_task=job_resource("sites_table", "cpus_per_task"),
     params:
         order=SITE_SCENARIOS,
-        reference="paper",
+        reference=lsites.REFERENCE_SCENARIO,
     script:
         "../scripts/sites_table.py"
 
@@ -61,12 +63,15 @@ rule sites_report:
         "../scripts/sites_report.py"
 
 
-# The REPORT.md of a latitude sweep: its table against latitude and the physics.
+# The REPORT.md of a latitude sweep (LinCov over center_lat_deg alone, a base scenario of
+# the paper's IMU): its table against latitude and the physics.
 rule latitude_report:
     input:
         code=LIBRARY_CODE,
         summary="results/sweeps/{sweep}/summary.csv",
-        sites=sites_table_input,
+        # the base scenario's files: its heading error, for the physics in numbers
+        cubes=lambda w: site_files("cubes", [STUDY.sweeps[w.sweep].base]),
+        lincov=lambda w: site_files("lincov", [STUDY.sweeps[w.sweep].base]),
     output:
         report(
             "results/sweeps/{sweep}/REPORT.md",

@@ -18,9 +18,9 @@ from lunarnav.netcdf import atomic_path  # noqa: E402
 def main(job):
     log = _helpers.configure_logging(job)
     rows = sites.latitude_rows(pd.read_csv(job.input.summary))
-    table = pd.read_csv(job.input.sites[0]) if job.input.sites else None
+    base = sites.sites_table(job.input.cubes, job.input.lincov)  # the base scenario's heading error
     text = sites.latitude_markdown(
-        rows, table, title=f"Sweep `{job.wildcards.sweep}`: LinCov against site latitude"
+        rows, base, title=f"Sweep `{job.wildcards.sweep}`: LinCov against site latitude"
     )
     with atomic_path(job.output[0]) as tmp:
         tmp.write_text(text)

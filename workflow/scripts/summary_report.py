@@ -5,7 +5,7 @@ Outside Snakemake, with the rule's own input, output and params (:func:`_helpers
     python workflow/scripts/summary_report.py scenario=paper
 
 The summary table, the cubes, LinCov files, budget and maxima CSVs of the scenario (and,
-for a site scenario, the sites table) go in;
+for a site scenario, the paper site's cubes and LinCov files) go in;
 :func:`lunarnav.report.report_from_files` writes the text.
 """
 
@@ -26,7 +26,9 @@ def main(job):
         lincov=job.input.lincov,
         budget=job.input.budget,
         maxima=job.input.maxima,
-        sites=job.input.sites[0] if job.input.sites else None,
+        site=job.params.site,
+        reference_cubes=job.input.reference_cubes,
+        reference_lincov=job.input.reference_lincov,
     )
     with atomic_path(job.output[0]) as tmp:
         tmp.write_text(text)
