@@ -34,6 +34,7 @@ attitude error
 
 import numpy as np
 
+from ._extrema_kernel import error_extrema
 from .constants import R_MOON
 from .frames import C_im, C_mn, dcm_to_rotvec, skew, w_im_i
 
@@ -237,17 +238,13 @@ def history_statistics(t, err, checkpoints):
         ``at_checkpoint`` (n_hist, n_checks, 3): the errors at the checkpoints.
     """
     t = np.asarray(t, dtype=float)
-    err = np.asarray(err, dtype=float)
-    a = np.abs(err)
-    i_max = np.argmax(a, axis=1)  # (n_hist, 3)
-    h = horizontal(err)
-    i_h = np.argmax(h, axis=1)
-    rows = np.arange(err.shape[0])
+    err = np.ascontiguousarray(err, dtype=float)
+    i_max, i_h, h_max = error_extrema(err)  # one pass per history (numba)
     idx = [int(np.argmin(np.abs(t - c))) for c in checkpoints]
     return {
-        "max_abs": np.take_along_axis(a, i_max[:, None, :], axis=1)[:, 0, :],
+        "max_abs": np.abs(np.take_along_axis(err, i_max[:, None, :], axis=1)[:, 0, :]),
         "time_of_max": t[i_max],
-        "horizontal_max": h[rows, i_h],
+        "horizontal_max": h_max,
         "horizontal_time_of_max": t[i_h],
         "at_checkpoint": err[:, idx, :],
     }
