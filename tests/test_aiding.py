@@ -4,6 +4,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from scipy.stats import chi2
 
 from lunarnav import aiding, imu, lincov, tracks
 from lunarnav import measurements as M
@@ -173,3 +174,11 @@ def test_bad_interval_is_one_line():
     tr = _track("static", 10.0)
     with pytest.raises(ValueError, match="interval_s"):
         aiding.covariance(tr, PAPER, [S.earth_source(tr)], links=_links(earth=dict(interval=1.5)))
+
+
+@pytest.mark.parametrize("n_hist, dof", [(1, 2), (100, 2), (100, 3), (20, 1)])
+def test_nees_band_is_the_chi_square_quantiles_of_scipy_stats(n_hist, dof):
+    lo, hi = aiding.nees_band(n_hist, dof)
+    n = n_hist * dof
+    assert lo == pytest.approx(chi2.ppf(0.025, n) / n_hist, rel=1e-12)
+    assert hi == pytest.approx(chi2.ppf(0.975, n) / n_hist, rel=1e-12)

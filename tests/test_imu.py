@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.signal import lfilter
 
 from lunarnav import imu
 from lunarnav.frames import rotvec_to_dcm
@@ -456,3 +457,13 @@ def test_sensor_error_covariance_matches_monte_carlo():
     Pb, _ = imu.sensor_error_covariance(model, np.stack([w, 2 * w]), np.stack([f, f]))
     assert Pb.shape == (2, 3, 3)
     np.testing.assert_allclose(Pb[0], P_w, rtol=1e-15)
+
+
+def test_ar1_filter_is_lfilter_bit_for_bit():
+    """The compiled Gauss-Markov recursion against scipy's IIR filter (the library it replaced)."""
+    rng = np.random.default_rng(3)
+    for phi in (0.0, 0.5, math.exp(-1.0 / 300.0), 1.0 - 1e-12):
+        a = rng.normal(size=(5000, 3)) * np.array([1e-6, 1.0, 3e4])
+        ref = lfilter([1.0], [1.0, -phi], a, axis=0)
+        imu.ar1_filter(a, phi)
+        np.testing.assert_array_equal(a, ref)

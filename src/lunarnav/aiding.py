@@ -49,7 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
-from scipy.stats import chi2
+from scipy.special import gammaincinv
 
 from . import imu as _imu
 from . import lincov as _lincov
@@ -1085,8 +1085,11 @@ def montecarlo(
 def nees_band(n_hist, dof=2, level=0.95):
     """Two-sided chi-square band of the NEES averaged over ``n_hist`` histories.
 
-    ``n_hist * mean NEES ~ chi2(n_hist * dof)``; returns ``(lo, hi)`` of the mean.
+    ``n_hist * mean NEES ~ chi2(n_hist * dof)``; returns ``(lo, hi)`` of the mean. The
+    chi-square quantile is ``2 P^-1(n/2, p)`` (``P^-1`` the inverse regularised lower
+    incomplete gamma function, ``scipy.special.gammaincinv``; ``scipy.stats``, whose
+    import costs every job 0.4 s, is the tests' oracle).
     """
     a = (1.0 - level) / 2.0
     n = n_hist * dof
-    return chi2.ppf(a, n) / n_hist, chi2.ppf(1.0 - a, n) / n_hist
+    return 2.0 * gammaincinv(n / 2.0, a) / n_hist, 2.0 * gammaincinv(n / 2.0, 1.0 - a) / n_hist

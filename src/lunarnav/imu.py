@@ -108,7 +108,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import lfilter
+from numba import njit
 
 from .frames import skew
 from .paper import PAPER_IMU, PAPER_IMU_PRESET
@@ -680,6 +680,26 @@ def _gm_coefficients(sigma, tau, dt):
     return phi, q
 
 
+@njit(cache=True, nogil=True)
+def ar1_filter(a, phi):  # pragma: no cover - compiled; tested against scipy.signal.lfilter
+    """First-order autoregressive recursion in place: ``a[k] <- a[k] + phi a[k-1]`` along axis 0.
+
+    The Gauss-Markov discretisation ``b[k+1] = phi b[k] + w[k]`` (``a[0]`` the initial
+    value, ``a[1:]`` the scaled driving noise). It is ``scipy.signal.lfilter([1], [1, -phi],
+    a, axis=0)`` operation for operation (bit-identical; the tests compare them) without
+    importing ``scipy.signal`` (0.7 s of every job's start-up).
+
+    Parameters
+    ----------
+    a : float64 array (n_steps, n_axes), modified in place
+    phi : float
+        ``exp(-dt / tau)``.
+    """
+    for k in range(1, a.shape[0]):
+        for j in range(a.shape[1]):
+            a[k, j] = a[k, j] + phi * a[k - 1, j]
+
+
 def sample_noise(model, master_seed, histories, n_steps, dt, *, n_threads=None, errors=None):
     """Draw the time-varying noise of the given histories.
 
@@ -688,7 +708,7 @@ def sample_noise(model, master_seed, histories, n_steps, dt, *, n_threads=None, 
     ``ARW sqrt(dt)`` / ``VRW sqrt(dt)``; Gauss-Markov: ``b[0] = gm0`` from the constants
     stream, ``b[k+1] = exp(-dt/tau) b[k] + sigma sqrt(1 - exp(-2 dt/tau)) w[k]`` with ``w``
     the ``(n_steps - 1) x 3`` normals of :data:`STREAM_GYRO_GM` / :data:`STREAM_ACCEL_GM`,
-    filtered with ``scipy.signal.lfilter`` along time). Histories are spread over a thread
+    filtered along time by :func:`ar1_filter`). Histories are spread over a thread
     pool (numpy's generators release the GIL while filling); the result is bit-identical
     for any ``n_threads`` and any batch split. Streams whose sigma is zero draw nothing.
 
@@ -759,7 +779,7 @@ def sample_noise(model, master_seed, histories, n_steps, dt, *, n_threads=None, 
                 generator(seed, k, stream).standard_normal(out=a[1:])
                 a[1:] *= scale
                 a[0] = gm0[i]
-                a[...] = lfilter([1.0], [1.0, -phi], a, axis=0)
+                ar1_filter(a, phi)
 
     if jobs and n:
         n_threads = min(int(n_threads), n)

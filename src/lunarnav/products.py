@@ -64,7 +64,7 @@ from .frames import ENU
 from .lincov import enu_covariance
 from .navigation_errors import FRAME_DESCRIPTIONS, C_mn_along, error_frame
 from .netcdf import CUBE_LAYOUT, LAYOUT_ATTR, attr_value, global_attrs, open_archive
-from .sweeps import MONTECARLO_COLUMNS, STAT_COLUMNS, param_label
+from .sweep_columns import MONTECARLO_COLUMNS, STAT_COLUMNS, param_label
 from .units import unit_of
 
 __all__ = [
@@ -1170,7 +1170,7 @@ def sweep_point_dataset(params, results, snakemake_job=False):
 
 
 def _sweep_column_attrs(name):
-    unit = unit_of(name)  # the summary columns end in _m or _h (lunarnav.sweeps.STAT_COLUMNS)
+    unit = unit_of(name)  # the summary columns end in _m or _h (lunarnav.sweep_columns.STAT_COLUMNS)
     units = unit.cf if unit is not None else "1"
     words = name.rsplit("_", 1)[0] if units != "1" else name
     words = words.replace("1sigma", "1-sigma").replace("3sigma", "3-sigma").replace("_", " ")

@@ -87,6 +87,7 @@ from . import scenario as _scen
 from .constants import HOUR
 from .frames import ENU
 from .netcdf import elapsed_seconds, open_archive
+from .sweep_columns import MONTECARLO_COLUMNS, STAT_COLUMNS, param_label, param_of_label
 
 __all__ = [
     "METHODS",
@@ -132,27 +133,6 @@ _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 #: Regular expression of a point path (the Snakemake wildcard constraint of ``{point}``).
 POINT_REGEX = rf"{_LABEL}{PARAM_SEP}{_VALUE}(?:/{_LABEL}{PARAM_SEP}{_VALUE})*"
 
-#: Summary quantities of every row (metres; time in hours).
-STAT_COLUMNS = (
-    "horizontal_1sigma_peak_m",
-    "horizontal_1sigma_peak_time_h",
-    "horizontal_1sigma_final_m",
-    "horizontal_3sigma_peak_m",
-    "horizontal_3sigma_final_m",
-    "up_1sigma_peak_m",
-    "up_1sigma_peak_time_h",
-    "up_1sigma_final_m",
-    "up_3sigma_peak_m",
-    "up_3sigma_final_m",
-)
-#: Monte Carlo only: max |error| over all histories and the whole run (NaN for LinCov).
-MONTECARLO_COLUMNS = (
-    "max_abs_east_m",
-    "max_abs_north_m",
-    "max_abs_up_m",
-    "max_abs_horizontal_m",
-)
-
 
 def _fail(where, message):
     raise ValueError(f"{where}: {message}")
@@ -174,26 +154,6 @@ def allowed_parameters():
         *_scen.SCENARIO_TRACK_KEYS,
         *(f"imu.{k}" for k in _imu.ENGINEERING_KEYS),
     )
-
-
-def param_label(param):
-    """Path label of a parameter: ``imu.gyro_bias_deg_per_h`` -> ``gyro_bias_deg_per_h``.
-
-    The scenario keys and the IMU engineering keys do not overlap, so the label names
-    the parameter uniquely. Aiding parameters ``aiding.a.b`` label as ``aiding__a__b``
-    (their keys hold single underscores only).
-    """
-    if param.startswith("aiding."):
-        return "aiding__" + param[len("aiding.") :].replace(".", "__")
-    return param[4:] if param.startswith("imu.") else param
-
-
-def _param_of_label(label):
-    if label.startswith("aiding__"):
-        return "aiding." + label[len("aiding__") :].replace("__", ".")
-    if label in _imu.ENGINEERING_KEYS:
-        return f"imu.{label}"
-    return label
 
 
 # ------------------------------------------------------------------- value formatting
@@ -283,7 +243,7 @@ def parse_point_path(path):
     out = {}
     for seg in path.split("/"):
         label, text = seg.split(PARAM_SEP, 1)
-        param = _param_of_label(label)
+        param = param_of_label(label)
         if param in out:
             raise ValueError(f"point: parameter {label!r} repeated in {path!r}")
         out[param] = text
