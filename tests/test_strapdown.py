@@ -132,6 +132,29 @@ def test_history_is_bit_identical_in_any_batch_and_thread_count():
     assert not np.array_equal(other.position_error, alone.position_error)
 
 
+@pytest.mark.parametrize("engine", ["numba", "numpy"])
+def test_reused_output_buffers_change_no_bit(engine):
+    """Buffers holding another propagation's numbers (and NaN) are fully overwritten."""
+    track = tracks.make_track(tracks.preset("circle"), tracks.time_grid(600.0, 1.0))
+    model = imu.resolve_imu("paper-best-case")
+    fresh = strapdown.propagate(track, model, 2006, [3, 4], engine=engine)
+    bufs = strapdown.output_buffers(2, track.t.size)
+    for b in bufs:
+        b.fill(np.nan)
+        b[0, :5] = 1e300
+    strapdown.propagate(track, model, 99, [0, 1], engine=engine, out=bufs)  # dirty them
+    again = strapdown.propagate(track, model, 2006, [3, 4], engine=engine, out=bufs)
+    for name in ("position_error", "velocity_error", "attitude_error"):
+        assert np.array_equal(getattr(again, name), getattr(fresh, name))
+    assert again.position_error is bufs[0]
+
+
+def test_output_buffers_of_the_wrong_shape_are_refused():
+    track = tracks.make_track(tracks.preset("static"), tracks.time_grid(60.0, 1.0))
+    with pytest.raises(ValueError, match=r"^out: three C-contiguous float64 arrays of shape \(2, 61, 3\)"):
+        strapdown.propagate(track, "perfect", 1, [0, 1], out=strapdown.output_buffers(1, 61))
+
+
 def test_bad_vertical_mode_is_a_one_line_error(static_6h):
     with pytest.raises(ValueError, match=r"^vertical: must be one of surface, free"):
         strapdown.propagate(static_6h, "perfect", 1, [0], vertical="floating")

@@ -138,9 +138,20 @@ def propagate_batch(
         )
     stored = np.arange(0, n_time, stride)
     kept, stats, sampled = [], {v: [] for v in ERROR_VARIABLE_NAMES}, []
-    for a in range(0, histories.size, max(1, int(chunk))):
+    chunk = max(1, int(chunk))
+    # one set of full-rate buffers for every chunk: no fresh pages to fault in per chunk
+    buffers = _strapdown.output_buffers(min(chunk, histories.size), n_time)
+    for a in range(0, histories.size, chunk):
         h = histories[a : a + chunk]
-        prop = _strapdown.propagate(track, model, master_seed, h, vertical=vertical, n_threads=n_threads)
+        prop = _strapdown.propagate(
+            track,
+            model,
+            master_seed,
+            h,
+            vertical=vertical,
+            n_threads=n_threads,
+            out=[b[: h.size] for b in buffers],
+        )
         for v in ERROR_VARIABLE_NAMES:
             stats[v].append(history_statistics(track.t, getattr(prop, v), checkpoints))
         kept.append({v: np.ascontiguousarray(getattr(prop, v)[:, stored, :]) for v in variables})

@@ -65,6 +65,7 @@ __all__ = [
     "Propagation",
     "propagate",
     "propagate_errors",
+    "output_buffers",
     "history_maxima",
     "initial_attitude",
     "VERTICAL_MODES",
@@ -119,7 +120,15 @@ def initial_attitude(track, errors):
 
 
 def propagate(
-    track, model, master_seed, histories, vertical="surface", engine="numba", n_threads=None, block=32
+    track,
+    model,
+    master_seed,
+    histories,
+    vertical="surface",
+    engine="numba",
+    n_threads=None,
+    block=32,
+    out=None,
 ):
     """Propagate Monte Carlo histories of IMU errors along a track.
 
@@ -141,6 +150,11 @@ def propagate(
         Histories whose Gauss-Markov noise (if enabled) is drawn and propagated at once
         (numba engine); it bounds that memory (block x n_time x 3 x 8 bytes per stream)
         and changes no result.
+    out : sequence of three float64 arrays (n_hist, n_time, 3), or None
+        C-contiguous buffers filled with the position, velocity and attitude
+        errors (the returned :class:`Propagation` holds them), so that a caller propagating
+        chunk after chunk reuses memory instead of faulting in fresh pages each time
+        (:func:`output_buffers`). None: fresh arrays.
 
     Returns
     -------
@@ -158,14 +172,26 @@ def propagate(
     n_steps = track.t.size - 1
     dt = float(track.dt)
     errors = _imu.sample_errors(model, master_seed, histories)
+    if out is not None:
+        out = list(out)
+        shape = (histories.size, track.t.size, 3)
+        if len(out) != 3 or any(
+            o.shape != shape or o.dtype != np.float64 or not o.flags.c_contiguous for o in out
+        ):
+            raise ValueError(f"out: three C-contiguous float64 arrays of shape {shape} are needed")
     if engine == "numpy":
         noise = _imu.sample_noise(model, master_seed, histories, n_steps, dt, n_threads=n_threads)
-        return propagate_errors(track, errors, noise, vertical, engine, n_threads)  # guarded there
+        res = propagate_errors(track, errors, noise, vertical, engine, n_threads)  # guarded there
+        if out is None:
+            return res
+        for o, x in zip(out, (res.position_error, res.velocity_error, res.attitude_error)):
+            o[...] = x
+        return dataclasses.replace(res, position_error=out[0], velocity_error=out[1], attitude_error=out[2])
     # numba: the white noise (ARW, VRW) of each history is drawn inside the kernel from the
     # history's own streams (the numbers of imu.sample_noise), so it never sits in memory.
     # Gauss-Markov noise, where enabled, comes from imu.sample_noise in blocks of histories.
     n_time = track.t.size
-    out = [_empty((histories.size, n_time, 3)) for _ in range(3)]
+    out = output_buffers(histories.size, n_time) if out is None else out
     truth = _truth(track)
     gm_model = dataclasses.replace(model, gyro_arw=0.0, accel_vrw=0.0)
     has_gm = model.gyro_bias_instability > 0 or model.accel_bias_instability > 0
@@ -210,6 +236,11 @@ def _locate_fault(track, model, master_seed, histories, errors, dt, vertical):
         f"track {track.spec.name}, histories {int(histories[0])}..{int(histories[-1])}: the compiled "
         "strapdown kernel divided by zero (a state overflowed); nothing written"
     )
+
+
+def output_buffers(n_hist, n_time):
+    """Three uninitialised ``(n_hist, n_time, 3)`` float64 arrays for :func:`propagate`'s ``out``."""
+    return [_empty((int(n_hist), int(n_time), 3)) for _ in range(3)]
 
 
 def _empty(shape):
