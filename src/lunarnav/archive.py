@@ -73,10 +73,13 @@ CARD = "README.md"
 def write_batch(result, path, storage, epoch, frame="enu"):
     """Write one batch atomically with its storage settings; record the worst archived error.
 
-    After writing, the stored variables are read back and compared with the float64
-    values in memory: ``<name>_archived_max_abs_error`` (global attribute, SI) is the
-    largest ``|stored - computed|`` of the batch, checked against the a-priori bound
-    ``archived_relative_error_bound * max|x|``.
+    ``<name>_archived_max_abs_error`` (global attribute, SI) is the largest ``|stored -
+    computed|`` of the batch, checked against the a-priori bound
+    ``archived_relative_error_bound * max|x|``. Without quantization the stored values are
+    the float64 values cast to the stored dtype by numpy (netCDF4-python casts before the
+    C library writes; the tests read files back and compare), so the error is measured
+    in memory; with quantization netCDF-C rounds the bits itself, so the written file is
+    read back and compared.
 
     Parameters
     ----------
@@ -94,25 +97,41 @@ def write_batch(result, path, storage, epoch, frame="enu"):
     """
     ds = batch_dataset(result, epoch, storage, frame)
     worst = {}
+    bounded = storage.dtype != "float64" or storage.significant_digits is not None
+
+    def record(name, stored, x, target):
+        err = float(np.max(np.abs(stored - x))) if x.size else 0.0
+        limit = _storage_bound(storage, x)
+        if bounded and err > limit * (1 + 1e-12):
+            raise RuntimeError(f"{path}: {name} stored with error {err:.3g} above its bound {limit:.3g}")
+        worst[name] = err
+        target(name, err)
+
+    if storage.significant_digits is None:
+
+        def in_memory(name, err):
+            ds.attrs[f"{name}_archived_max_abs_error"] = err
+            ds[name].attrs["archived_max_abs_error"] = err
+
+        for name in storage.variables:
+            x = ds[name].values
+            record(name, x.astype(storage.dtype).astype(float), x, in_memory)
+        write_netcdf(ds, path, encodings=stored_encodings(ds, storage), digest=False)
+        return worst
 
     def measure(tmp):
         with netCDF4.Dataset(tmp, "a") as nc:
-            for name in storage.variables:
-                x = ds[name].values
-                err = float(np.max(np.abs(nc[name][:].astype(float) - x))) if x.size else 0.0
-                bound = storage.dtype != "float64" or storage.significant_digits is not None
-                limit = _storage_bound(storage, x)
-                if bound and err > limit * (1 + 1e-12):
-                    raise RuntimeError(
-                        f"{path}: {name} stored with error {err:.3g} above its bound {limit:.3g}"
-                    )
-                worst[name] = err
+
+            def in_file(name, err):
                 # netCDF-C records the quantization as _Quantize<Mode>NumberOfSignificant<Unit>, a
                 # name CF 2.3 does not allow; CF-1.11 8.4 says it with quantization_info instead
                 for att in [a for a in nc[name].ncattrs() if a.startswith("_Quantize")]:
                     nc[name].delncattr(att)
                 nc.setncattr(f"{name}_archived_max_abs_error", err)
                 nc[name].setncattr("archived_max_abs_error", err)
+
+            for name in storage.variables:
+                record(name, nc[name][:].astype(float), ds[name].values, in_file)
 
     write_netcdf(ds, path, encodings=stored_encodings(ds, storage), digest=False, finish=measure)
     return worst
