@@ -52,6 +52,7 @@ def prepare(namespace, rule):
     snakemake.script.Snakemake
         The injected object, or :func:`mock_snakemake` of the command line.
     """
+    no_huge_pages()
     ensure_package()
     job = namespace.get("snakemake")
     if job is not None:
@@ -281,6 +282,25 @@ def configure_logging(job):
 
     sys.excepthook = hook
     return logging.getLogger(f"lunarnav.workflow.{getattr(job, 'rule', 'script')}")
+
+
+def no_huge_pages():
+    """Keep numpy from advising transparent huge pages for its large arrays (this process).
+
+    Every job is a fresh process, so every large array it makes is fresh memory. numpy
+    advises huge pages for arrays of 4 MiB and more (``madvise(MADV_HUGEPAGE)``); where
+    the kernel then compacts memory on the first touch (THP defrag ``madvise``, as on this
+    project's machines), a fresh 155 MB array took 2.2 s of system time instead of 0.11 s,
+    and a 500-history propagation job spent as long in the kernel as in the arithmetic.
+    ``NUMPY_MADVISE_HUGEPAGE=0`` (numpy's own switch, read when numpy is imported) turns
+    the advice off; if numpy is already imported its runtime switch is used. Only the
+    speed changes, never a result.
+    """
+    os.environ["NUMPY_MADVISE_HUGEPAGE"] = "0"
+    np = sys.modules.get("numpy")
+    switch = getattr(getattr(getattr(np, "_core", None), "multiarray", None), "_set_madvise_hugepage", None)
+    if switch is not None:
+        switch(False)
 
 
 def limit_threads(n):
