@@ -8,13 +8,18 @@ It writes its own working configuration (``<workdir>/config/config.yaml``: one s
 ``scale`` with tracks circle and straight, no sweeps, ``maxima_histories: 0``; the
 repository's config/config.yaml is not read, so nothing is deep-merged into it) and runs
 the repository's Snakefile in ``<workdir>`` (default ``results/benchmarks/pipeline``,
-emptied first) stage by stage, each stage a separate ``snakemake --cores 2`` whose
-children's peak resident memory is read with ``getrusage(RUSAGE_CHILDREN)`` in a fresh
-wrapper process. Per stage it prints wall time, the peak memory of the largest process
-(a job, or Snakemake itself) and the bytes it added on disk (hard links counted once);
-then a total line and the disk ratio: everything on disk over one copy of the archived
-errors (the batch files). Figures are printed, never asserted. Targets: every
-job <= 2 GiB, total <= 3 min on this machine, disk ratio <= 1.1.
+emptied first) the way a user does: one ``snakemake --cores 2`` of the default target
+from an empty ``results/``. Its wall time is the total. The per-stage lines come from
+the run itself: every rule has a Snakemake ``benchmark:`` file per job
+(``results/benchmarks/<rule>/...tsv``: wall ``s``, ``max_rss``, ``cpu_time``), and
+``snakemake --detailed-summary`` says which rule wrote which file. Per rule (stage) it
+prints the jobs, the span from the first job's start to the last one's end (stages
+overlap: the two cores run whatever is ready), the summed CPU time, the peak memory of
+its largest job and the bytes its outputs hold (hard links counted once); then a total
+line with the peak memory of any process (Snakemake itself included, from
+``getrusage(RUSAGE_CHILDREN)`` in a wrapper process) and the disk ratio: everything on
+disk over one copy of the archived errors (the batch files). Figures are printed, never
+asserted. Targets: every job <= 2 GiB, total <= 3 min on this machine, disk ratio <= 1.1.
 """
 
 from __future__ import annotations
@@ -32,19 +37,8 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: (stage, snakemake targets): each stage builds what its targets need and is not built yet.
-STAGES = (
-    ("tracks+noise", ["--until", "tracks", "noise"]),
-    ("propagate", ["--until", "propagate"]),
-    ("cube", ["--until", "cube"]),
-    ("lincov+budget", ["results/budget/scale/budget.csv"]),
-    (
-        "figures+tables+report",
-        ["results/figures/scale/circle.png", "results/figures/scale/straight.png", "results/scale/REPORT.md"],
-    ),
-    ("archive", ["results/archive/scale/MANIFEST.sha256"]),
-    ("rest of `all`", []),
-)
+#: Rules in the order the data flows (others follow in order of their first job's start).
+FLOW = ("tracks", "noise", "propagate", "cube", "lincov", "budget", "maxima", "tables", "figures")
 
 _WRAPPER = (
     "import resource, subprocess, sys\n"
@@ -72,11 +66,8 @@ def file_bytes(folder, pattern):
     return sum(p.stat().st_blocks * 512 for p in Path(folder).glob(pattern) if p.is_file())
 
 
-def run_stage(workdir, args, cores, env):
-    cmd = [
-        sys.executable,
-        "-c",
-        _WRAPPER,
+def snakemake_cmd(workdir, cores, *args):
+    return [
         sys.executable,
         "-m",
         "snakemake",
@@ -87,17 +78,57 @@ def run_stage(workdir, args, cores, env):
         "--cores",
         str(cores),
         *args,
-        "--quiet",
-        "rules",
     ]
+
+
+def run_workflow(workdir, cores, env):
+    """One ``snakemake --cores N`` of the default target; (wall s, peak RSS of any process, bytes)."""
+    cmd = [sys.executable, "-c", _WRAPPER, *snakemake_cmd(workdir, cores, "--quiet", "rules")]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
     wall = time.perf_counter() - t0
     rss = next((int(line.split()[1]) for line in proc.stderr.splitlines() if line.startswith("MAXRSS_KB")), 0)
     if proc.returncode != 0:
         sys.stderr.write(proc.stdout[-3000:] + proc.stderr[-5000:])
-        raise SystemExit(f"stage failed: {' '.join(args)}")
+        raise SystemExit("the workflow failed")
     return wall, rss * 1024
+
+
+def job_benchmarks(results):
+    """Rule -> list of (start, end, cpu_s, max_rss_MiB) of its jobs, from the benchmark files."""
+    jobs = {}
+    for f in sorted((results / "benchmarks").rglob("*.tsv")):
+        rule = f.relative_to(results / "benchmarks").parts[0]
+        header, row = f.read_text().splitlines()[:2]
+        rec = dict(zip(header.split("\t"), row.split("\t")))
+        num = {k: float(v) if v not in ("NA", "-", "") else 0.0 for k, v in rec.items() if k != "h:m:s"}
+        end = f.stat().st_mtime
+        jobs.setdefault(rule, []).append((end - num["s"], end, num.get("cpu_time", 0.0), num["max_rss"]))
+    return jobs
+
+
+def bytes_by_rule(workdir, cores, env):
+    """Rule -> bytes of the files it wrote (``snakemake --detailed-summary``; each inode once)."""
+    proc = subprocess.run(
+        snakemake_cmd(workdir, cores, "--detailed-summary"), capture_output=True, text=True, env=env
+    )
+    lines = [line.split("\t") for line in proc.stdout.splitlines() if "\t" in line]
+    if not lines:
+        return {}
+    col = {name: i for i, name in enumerate(lines[0])}
+    seen, out = set(), {}
+    for row in lines[1:]:
+        path = Path(workdir) / row[col["output_file"]]
+        try:
+            st = path.lstat()
+        except OSError:
+            continue
+        if (st.st_dev, st.st_ino) in seen:
+            continue
+        seen.add((st.st_dev, st.st_ino))
+        rule = row[col["rule"]]
+        out[rule] = out.get(rule, 0) + st.st_blocks * 512
+    return out
 
 
 _REPLAY = """
@@ -151,18 +182,34 @@ def main(argv=None):
         f"# {args.histories} histories x 2 tracks, {args.hours:g} h at 1 Hz, {args.per_job} per job, "
         f"--cores {args.cores}; load average before: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
     )
-    print(f"{'stage':<24}{'wall_s':>9}{'peak_MiB':>10}{'written_MB':>12}")
-    total_wall, peak, before = 0.0, 0, disk_bytes(work)
-    for name, targets in STAGES:
-        wall, rss = run_stage(work, targets, args.cores, env)
-        now = disk_bytes(work)
-        print(f"{name:<24}{wall:>9.1f}{rss / 2**20:>10.0f}{(now - before) / 1e6:>12.1f}")
-        total_wall, peak, before = total_wall + wall, max(peak, rss), now
+    wall, peak = run_workflow(work, args.cores, env)
     r = work / "results"
+    jobs = job_benchmarks(r)
+    written = bytes_by_rule(work, args.cores, env)
+    t0 = min(j[0] for js in jobs.values() for j in js)
+    order = sorted(
+        jobs, key=lambda k: (FLOW.index(k) if k in FLOW else len(FLOW), min(j[0] for j in jobs[k]))
+    )
+    print(
+        f"{'stage (rule)':<18}{'jobs':>5}{'from_s':>8}{'to_s':>8}{'cpu_s':>9}"
+        f"{'peak_job_MiB':>14}{'written_MB':>12}"
+    )
+    for rule in order:
+        js = jobs[rule]
+        print(
+            f"{rule:<18}{len(js):>5}{min(j[0] for j in js) - t0:>8.1f}{max(j[1] for j in js) - t0:>8.1f}"
+            f"{sum(j[2] for j in js):>9.1f}{max(j[3] for j in js):>14.0f}{written.get(rule, 0) / 1e6:>12.1f}"
+        )
     archived = file_bytes(r, "runs/scale/*/batch*.nc")
-    total = disk_bytes(r) - disk_bytes(r / "logs")
+    total = disk_bytes(r) - disk_bytes(r / "logs") - disk_bytes(r / "benchmarks")
+    cpu = sum(j[2] for js in jobs.values() for j in js)
+    biggest = max(j[3] for js in jobs.values() for j in js)
     load = os.getloadavg()
-    print(f"{'total':<24}{total_wall:>9.1f}{peak / 2**20:>10.0f}{before / 1e6:>12.1f}")
+    print(
+        f"{'total':<18}{sum(len(js) for js in jobs.values()):>5}{0.0:>8.1f}{wall:>8.1f}{cpu:>9.1f}"
+        f"{biggest:>14.0f}{total / 1e6:>12.1f}"
+    )
+    print(f"# total wall {wall:.1f} s (one snakemake run); peak memory of any process {peak / 2**20:.0f} MiB")
     rp = subprocess.run(
         [sys.executable, "-c", _REPLAY, str(r / "archive" / "scale"), str(args.histories - 1)],
         capture_output=True,
@@ -171,7 +218,7 @@ def main(argv=None):
     )
     print("# " + (rp.stdout.strip() or rp.stderr.strip()[-500:]))
     print(
-        f"# archived errors (batch files) {archived / 1e6:.1f} MB; all results but logs "
+        f"# archived errors (batch files) {archived / 1e6:.1f} MB; all results but logs and benchmarks "
         f"{total / 1e6:.1f} MB; disk ratio {total / max(archived, 1):.3f}; "
         f"load average after: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
     )

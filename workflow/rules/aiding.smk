@@ -25,6 +25,8 @@ rule aiding:
         "results/aiding/{case}/{track}.nc",
     log:
         "results/logs/aiding/{case}/{track}.log",
+    benchmark:
+        "results/benchmarks/aiding/{case}/{track}.tsv"
     wildcard_constraints:
         case=AIDING_REGEX,
     conda:
@@ -62,6 +64,8 @@ rule aiding_summary:
         ),
     log:
         "results/logs/aiding_summary/{case}.log",
+    benchmark:
+        "results/benchmarks/aiding_summary/{case}.tsv"
     wildcard_constraints:
         case=AIDING_REGEX,
     conda:
@@ -89,6 +93,8 @@ rule aiding_report:
         ),
     log:
         "results/logs/aiding_report.log",
+    benchmark:
+        "results/benchmarks/aiding_report.tsv"
     conda:
         "../envs/lunarnav.yaml"
     resources:

@@ -13,6 +13,8 @@ rule allan:
         ),
     log:
         "results/logs/allan/{scenario}.log",
+    benchmark:
+        "results/benchmarks/allan/{scenario}.tsv"
     conda:
         "../envs/lunarnav.yaml"
     threads: 1

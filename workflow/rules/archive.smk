@@ -25,6 +25,8 @@ rule archive:
         ),
     log:
         "results/logs/archive/{scenario}.log",
+    benchmark:
+        "results/benchmarks/archive/{scenario}.tsv"
     conda:
         "../envs/lunarnav.yaml"
     script:

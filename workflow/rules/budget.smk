@@ -29,6 +29,8 @@ rule budget:
         ),
     log:
         "results/logs/budget/{scenario}.log",
+    benchmark:
+        "results/benchmarks/budget/{scenario}.tsv"
     conda:
         "../envs/lunarnav.yaml"
     threads: 1

@@ -9,6 +9,8 @@ rule cube:
         "results/cubes/{scenario}/{track}.nc",
     log:
         "results/logs/cube/{scenario}/{track}.log",
+    benchmark:
+        "results/benchmarks/cube/{scenario}/{track}.tsv"
     conda:
         "../envs/lunarnav.yaml"
     resources:

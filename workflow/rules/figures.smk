@@ -22,6 +22,8 @@ rule figures:
         ),
     log:
         "results/logs/figures/{scenario}/{track}.log",
+    benchmark:
+        "results/benchmarks/figures/{scenario}/{track}.tsv"
     conda:
         "../envs/lunarnav.yaml"
     resources:

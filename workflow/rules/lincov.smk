@@ -9,6 +9,8 @@ rule lincov:
         "results/lincov/{scenario}/{track}.nc",
     log:
         "results/logs/lincov/{scenario}/{track}.log",
+    benchmark:
+        "results/benchmarks/lincov/{scenario}/{track}.tsv"
     conda:
         "../envs/lunarnav.yaml"
     threads: 1

@@ -6,6 +6,8 @@ rule noise:
         "results/noise/{scenario}/{track}.nc",
     log:
         "results/logs/noise/{scenario}/{track}.log",
+    benchmark:
+        "results/benchmarks/noise/{scenario}/{track}.tsv"
     conda:
         "../envs/lunarnav.yaml"
     resources:

@@ -1,7 +1,7 @@
 # 3. Strapdown Monte Carlo, one job per batch of histories_per_job histories, one thread
-#    each (--cores 2 runs two at once). Batch files are kept (not temp): the cube holds
-#    the same numbers, but keeping them means that adding histories, or changing the
-#    cube/figure code, reruns no propagation.
+#    each (--cores 2 runs two at once). The batch files are the archive (the cube is a
+#    small index of them), so adding histories, or changing the cube/figure code, reruns
+#    no propagation.
 rule propagate:
     input:
         code=LIBRARY_CODE,
@@ -10,6 +10,8 @@ rule propagate:
         "results/runs/{scenario}/{track}/batch{first}-{stop}.nc",
     log:
         "results/logs/propagate/{scenario}/{track}/batch{first}-{stop}.log",
+    benchmark:
+        "results/benchmarks/propagate/{scenario}/{track}/batch{first}-{stop}.tsv"
     conda:
         "../envs/lunarnav.yaml"
     threads: 1

@@ -18,6 +18,8 @@ rule summary_report:
         ),
     log:
         "results/logs/summary_report/{scenario}.log",
+    benchmark:
+        "results/benchmarks/summary_report/{scenario}.tsv"
     conda:
         "../envs/lunarnav.yaml"
     resources:

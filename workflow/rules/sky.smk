@@ -19,6 +19,8 @@ rule sky:
         ),
     log:
         "results/logs/sky/{scenario}/{track}.log",
+    benchmark:
+        "results/benchmarks/sky/{scenario}/{track}.tsv"
     conda:
         "../envs/lunarnav.yaml"
     resources:
@@ -45,6 +47,8 @@ rule earth_month:
         csv="results/sky/earth-elevation-month.csv",
     log:
         "results/logs/sky/earth-elevation-month.log",
+    benchmark:
+        "results/benchmarks/sky/earth-elevation-month.tsv"
     conda:
         "../envs/lunarnav.yaml"
     resources:

@@ -22,6 +22,8 @@ rule sweep_point:
         "results/sweeps/{sweep}/points/{point}.nc",
     log:
         "results/logs/sweeps/{sweep}/points/{point}.log",
+    benchmark:
+        "results/benchmarks/sweeps/{sweep}/points/{point}.tsv"
     wildcard_constraints:
         sweep=SWEEP_REGEX,
         point=lsweeps.POINT_REGEX,
@@ -64,6 +66,8 @@ rule sweep_summary:
         ),
     log:
         "results/logs/sweeps/{sweep}/summary.log",
+    benchmark:
+        "results/benchmarks/sweeps/{sweep}/summary.tsv"
     wildcard_constraints:
         sweep=SWEEP_REGEX,
     conda:

@@ -20,6 +20,8 @@ rule tables:
         ),
     log:
         "results/logs/tables/{scenario}.log",
+    benchmark:
+        "results/benchmarks/tables/{scenario}.tsv"
     conda:
         "../envs/lunarnav.yaml"
     resources:
@@ -48,6 +50,8 @@ rule maxima:
         ),
     log:
         "results/logs/maxima/{scenario}.log",
+    benchmark:
+        "results/benchmarks/maxima/{scenario}.tsv"
     conda:
         "../envs/lunarnav.yaml"
     threads: 2

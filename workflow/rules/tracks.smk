@@ -7,6 +7,8 @@ rule tracks:
         "results/tracks/{scenario}/{track}.nc",
     log:
         "results/logs/tracks/{scenario}/{track}.log",
+    benchmark:
+        "results/benchmarks/tracks/{scenario}/{track}.tsv"
     conda:
         "../envs/lunarnav.yaml"
     resources:
