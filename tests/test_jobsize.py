@@ -44,9 +44,13 @@ def test_runtime_follows_the_work():
     sc = _scenario(histories=100_000, rate_hz=100.0)
     one = jobsize.propagate_size(sc, 1000)
     two = jobsize.propagate_size(sc, 2000)
-    work_s = 1000 * (sc.n_time - 1) / jobsize.MC_STEPS_PER_S
-    assert one["runtime"] == int(np.ceil((jobsize.STARTUP_S + work_s) / 60))
-    assert two["runtime"] >= 2 * one["runtime"] - 2  # linear, up to the start-up and rounding
+    # the request covers the work at the engine's measured single-thread speed (README,
+    # benchmarks/propagate.py: 9.2e6 history-steps/s) with room for a slower node
+    measured_s = 1000 * (sc.n_time - 1) / 9.2e6
+    assert one["runtime"] * 60 >= 2 * measured_s
+    # linear in the histories: doubling them adds the work of the first thousand again
+    # (the start-up is paid once; a minute of rounding either way)
+    assert abs((two["runtime"] - one["runtime"]) - (one["runtime"] - jobsize.STARTUP_S / 60)) <= 2
     assert jobsize.propagate_size(sc, 1000, threads=2)["runtime"] < one["runtime"]
     assert jobsize.propagate_size(sc, 1000, threads=2)["cpus_per_task"] == 2
     small = jobsize.propagate_size(_scenario(histories=2, duration_h=0.1), 2)
