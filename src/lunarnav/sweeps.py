@@ -81,6 +81,7 @@ import numpy as np
 
 from . import aiding as _aiding
 from . import aiding_config as _acfg
+from . import config as _config
 from . import imu as _imu
 from . import lincov, strapdown, tracks
 from . import scenario as _scen
@@ -129,7 +130,6 @@ PARAM_SEP = "~"
 _LABEL = r"[A-Za-z0-9_]+"
 _VALUE = r"[A-Za-z0-9_.+-]+"
 _VALUE_RE = re.compile(rf"^{_VALUE}$")
-_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 #: Regular expression of a point path (the Snakemake wildcard constraint of ``{point}``).
 POINT_REGEX = rf"{_LABEL}{PARAM_SEP}{_VALUE}(?:/{_LABEL}{PARAM_SEP}{_VALUE})*"
 
@@ -417,8 +417,7 @@ def resolve_sweep(config, name):
     if name not in sweeps:
         _fail("config.sweeps", f"no sweep {name!r} (defined: {', '.join(sweeps) or 'none'})")
     where = f"config.sweeps.{name}"
-    if not isinstance(name, str) or not _NAME_RE.match(name):
-        _fail("config.sweeps", f"key names must be names of letters, digits, '-', '_' or '.', got {name!r}")
+    _config.check_name(name, "config.sweeps")  # the schema's one name pattern
     entry = sweeps[name]
     if not isinstance(entry, Mapping):
         _fail(where, f"must be a mapping with keys base, method, grid (and tracks, fixed), got {entry!r}")
