@@ -34,7 +34,10 @@ epoch: "2006-05-01T00:00:00Z"
 # built on one, e.g.
 #   tracks:
 #     cruise: {preset: straight, speed_profile: trapezoid, ramp_time_s: 600}
-tracks: {}
+tracks:
+  # Chelmins et al. 2009 (scenario chelmins-2009): the paper's tracks centred at 89.5 S.
+  circle-chelmins: {preset: circle, center_lat_deg: -89.5}
+  straight-chelmins: {preset: straight, center_lat_deg: -89.5}
 
 scenarios:
   # NASA/TM-2006-214354 (Welch & Connolly 2006), figures 3 and 4: both tracks, 20
@@ -74,6 +77,18 @@ scenarios:
     tracks: [circle-far-side, straight-far-side]
     epoch: "2026-01-28T10:00:00Z"
     sky: true
+
+  # Chelmins, Welch, Sands, Nguyen 2009 (NASA/TM-2009-215593), the set-up of the aiding case
+  # chelmins-2009: the paper's IMU and tracks at 89.5 S for 1 h (their result is at 5 min),
+  # 100 histories so that the aided filter's Monte Carlo replays its own cube.
+  chelmins-2009:
+    tracks: [circle-chelmins, straight-chelmins]
+    histories: 100
+    histories_per_job: 50
+    imu: paper-best-case
+    duration_h: 1
+    rate_hz: 1
+    vertical: surface
 
 # Parameter sweeps (lunarnav.sweeps): a grid of variations of a base scenario, one job
 # per point -> results/sweeps/NAME/points/<label~value/...>.nc, then summary.{nc,csv,png}.
@@ -172,14 +187,42 @@ aiding:
       scenario: far-side
       geometry: sky
     # Chelmins et al. 2009 (NASA/TM-2009-215593): two satellites, one surface terminal
-    # and an IMU from a 100-m a-priori position; ~1 m after 5 min (V). Synthetic geometry:
-    # the paper's tracks moved to 89.5 S, the Earth below the horizon, two ELFO satellites
-    # near aposelene over the south pole, 1 h.
+    # and an IMU from a 100-m a-priori position; ~1 m after 5 min (V, the abstract: the
+    # only part of the TM found, so every other assumption is ours and is named here).
+    # The scenario chelmins-2009 (the paper's IMU and tracks at 89.5 S, 1 h, 100 histories)
+    # with the Earth below the horizon, two ELFO relays near aposelene over the pole (two
+    # satellites in view at 44 deg elevation, east and west of the rover) and the terminal
+    # 1 km north of the start, so that the three lines of sight span the horizontal plane.
+    # Their unknowns, chosen here: noise-only satellite ranges (no signal-in-space bias), 1 m
+    # at 1 Hz for the relays and the terminal, every terminal range used (min_range_m 0).
+    # The sensitivity table (results/aiding/chelmins-2009/sensitivity.csv, in the REPORT)
+    # puts each choice back to the study default and shows what it moves.
     chelmins-2009:
-      scenario: paper
-      center_lat_deg: -89.5
-      duration_h: 1
+      scenario: chelmins-2009
       initial_position_sigma_m: 100
       earth: {sub_earth_lat_deg: 6.8}
       relay: {satellites: 2, phase_deg: 180}
+      beacon: {north_km: 1}
+      links:
+        relay: {bias_m: 0, interval_s: 1}
+        beacon: {min_range_m: 0}
       architectures: [imu, radio-constellation, radio-beacon, imu+constellation, imu+beacon, imu+all]
+      montecarlo: {histories: 100, architectures: [imu+all], tracks: [circle-chelmins]}
+      # Each of our choices put back to the study default (or another named value), one at
+      # a time: the horizontal sigma of imu+all at 5 min on the first track.
+      sensitivity:
+        architecture: imu+all
+        at_s: 300
+        variants:
+          "signal-in-space bias 10 m per satellite (study default)": {links.relay.bias_m: 10}
+          "signal-in-space bias 3.86 m per satellite (navi.613 UERE)": {links.relay.bias_m: 3.86}
+          "relay pseudoranges every 10 s (study default)": {links.relay.interval_s: 10}
+          "terminal at the start (north_km 0)": {beacon.north_km: 0}
+          "terminal at the start, unused within 200 m (study default)": {beacon.north_km: 0, links.beacon.min_range_m: 200}
+          "terminal 3 km north": {beacon.north_km: 3}
+          "terminal survey bias 0 (0.2 m default)": {links.beacon.bias_m: 0}
+          "ranges 0.1 m (1 m default)": {links.relay.range_m: 0.1, links.beacon.range_m: 0.1}
+          "a-priori position 10 m (100 m)": {initial_position_sigma_m: 10}
+          "tactical-grade IMU": {imu: tactical-grade}
+          "perfect IMU": {imu: perfect}
+          "all study defaults (terminal at the start, SISE 10 m, relays every 10 s, min_range 200 m)": {beacon.north_km: 0, links.relay.bias_m: 10, links.relay.interval_s: 10, links.beacon.min_range_m: 200}

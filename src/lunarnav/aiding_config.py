@@ -21,6 +21,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from . import config as _config
+from . import imu as _imu
 from . import measurements as _meas
 from . import scenario as _scenario
 from . import sky as _sky
@@ -29,7 +30,15 @@ from . import sources as _sources
 from . import trades as _trades
 from .constants import DEG, HOUR, KM
 
-__all__ = ["DEFAULTS", "LINK_KEYS", "case_objects", "case_scenario", "case_sources", "resolve_cases"]
+__all__ = [
+    "DEFAULTS",
+    "LINK_KEYS",
+    "case_objects",
+    "case_scenario",
+    "case_sources",
+    "resolve_cases",
+    "sensitivity_cases",
+]
 
 #: Engineering link keys -> (LinkModel field, factor to SI).
 LINK_KEYS = {
@@ -45,7 +54,7 @@ LINK_KEYS = {
 #: Defaults of every key of a case (config units): the schema's
 #: (``workflow/schemas/config.schema.yaml``, ``aiding``), read by :mod:`lunarnav.config`.
 DEFAULTS = _config.aiding_defaults()
-_CASE_ONLY = ("scenario", "tracks", "duration_h", "center_lat_deg", "center_lon_deg")
+_CASE_ONLY = ("scenario", "tracks", "duration_h", "center_lat_deg", "center_lon_deg", "sensitivity")
 
 
 def _fail(where, msg):
@@ -113,6 +122,11 @@ def _integer(where, v, *keys):
 GEOMETRIES = ("synthetic", "sky")
 
 
+def _sensitivity_schema():
+    """The schema of a case's ``sensitivity`` key (``$defs/aiding_case``)."""
+    return _config.load_schema()["$defs"]["aiding_case"]["properties"]["sensitivity"]
+
+
 def _check(c, where, scen):
     if c["geometry"] not in GEOMETRIES:
         _fail(f"{where}.geometry", f"must be one of {', '.join(GEOMETRIES)}, got {c['geometry']!r}")
@@ -169,6 +183,38 @@ def _check(c, where, scen):
                 f"{where}.montecarlo.tracks",
                 f"must be tracks of the case ({', '.join(c['tracks'])}), got {t!r}",
             )
+    sens = c["sensitivity"]
+    if sens is not None:
+        w = f"{where}.sensitivity"
+        arch = sens["architecture"]
+        if arch not in c["architectures"] or not _trades.ARCHITECTURE_KINDS[arch][0]:
+            _fail(
+                f"{w}.architecture",
+                f"must be an IMU architecture of the case "
+                f"({', '.join(x for x in c['architectures'] if _trades.ARCHITECTURE_KINDS[x][0])}), "
+                f"got {arch!r}",
+            )
+        at = _config.check_number(sens["at_s"], _sensitivity_schema()["properties"]["at_s"], f"{w}.at_s")
+        dur = c["scenario"]["duration_h"] * HOUR
+        n_out = at / c["output_interval_s"]
+        if at > dur or abs(n_out - round(n_out)) > 1e-9:
+            _fail(
+                f"{w}.at_s",
+                f"must be a multiple of output_interval_s ({c['output_interval_s']:g} s) in (0, {dur:g}] s, "
+                f"got {sens['at_s']!r}",
+            )
+        for label, over in sens["variants"].items():
+            if not isinstance(over, Mapping):
+                _fail(f"{w}.variants.{label}", f"must be a mapping of aiding keys to values, got {over!r}")
+            for k, v in over.items():
+                if k == "imu":
+                    if v not in _imu.PRESETS:
+                        _fail(f"{w}.variants.{label}.imu", f"must be one of {', '.join(_imu.PRESETS)}, got {v!r}")
+                elif not is_parameter(k):
+                    _fail(
+                        f"{w}.variants.{label}.{k}",
+                        f"unknown aiding parameter; allowed: imu, {', '.join(parameters())}",
+                    )
     if mc["architectures"] and mc["tracks"] and c["moved"]:
         _fail(
             f"{where}.montecarlo",
@@ -200,6 +246,22 @@ def resolve_cases(config):
         sname = entry.pop("scenario")
         scen = _scenario.resolve_scenario(config, sname)
         moves = {k: entry.pop(k) for k in ("center_lat_deg", "center_lon_deg", "duration_h") if k in entry}
+        sens = entry.pop("sensitivity", None)
+        if sens is not None:
+            if not isinstance(sens, Mapping) or not isinstance(sens.get("variants"), Mapping):
+                _fail(f"{where}.sensitivity", f"must be a mapping with a mapping variants, got {sens!r}")
+            extra = set(sens) - {"architecture", "at_s", "variants"}
+            if extra:
+                _fail(
+                    f"{where}.sensitivity",
+                    f"unknown key {sorted(extra)[0]!r}; allowed keys: architecture, at_s, variants",
+                )
+            node = _sensitivity_schema()
+            sens = {
+                "architecture": sens.get("architecture", node["properties"]["architecture"]["default"]),
+                "at_s": sens.get("at_s", node["properties"]["at_s"]["default"]),
+                "variants": {str(k): dict(v) if isinstance(v, Mapping) else v for k, v in sens["variants"].items()},
+            }
         tracks = entry.pop("tracks", list(scen.track_names))
         if not isinstance(tracks, list) or not tracks or any(t not in scen.track_names for t in tracks):
             _fail(
@@ -228,6 +290,7 @@ def resolve_cases(config):
             tracks=tracks,
             moved=bool(moves),
             seed=int(scen.seed),
+            sensitivity=sens,
         )
         if c["geometry"] == "sky":
             c["sky"] = {
@@ -321,7 +384,13 @@ def output_files(cases):
         for c in cases
         for f in ("summary.csv", "summary.md", "horizontal_3sigma.png")
     ]
+    out += sensitivity_files(cases)
     return out + (["results/aiding/REPORT.md"] if cases else [])
+
+
+def sensitivity_files(cases):
+    """``results/aiding/{case}/sensitivity.csv`` of every case with a ``sensitivity`` key."""
+    return [f"results/aiding/{c}/sensitivity.csv" for c, p in cases.items() if p.get("sensitivity")]
 
 
 def parameters():
@@ -365,6 +434,7 @@ def case_with(config, case, overrides):
     cfg = copy.deepcopy(dict(config))
     block = copy.deepcopy(dict(cfg.get("aiding") or {}))
     entry = copy.deepcopy(dict(block["cases"][case]))
+    entry.pop("sensitivity", None)
     for path, value in overrides.items():
         if not is_parameter(path):
             _fail(f"aiding.{path}", f"unknown aiding parameter; allowed: {', '.join(parameters())}")
@@ -376,3 +446,30 @@ def case_with(config, case, overrides):
     block["cases"] = {case: entry}
     cfg["aiding"] = block
     return resolve_cases(cfg)[case]
+
+
+def sensitivity_cases(config, case):
+    """The params of every sensitivity variant of aiding ``case`` (empty if it has none).
+
+    Each variant is the case with its ``sensitivity.variants[label]`` applied: dotted aiding
+    keys as in :func:`case_with`, and ``imu`` (an IMU preset name) replacing the scenario's
+    IMU. The first entry, ``"as configured"``, is the case itself.
+
+    Returns
+    -------
+    dict label -> params (JSON-able, config units), each without ``sensitivity``.
+    """
+    base = resolve_cases(config)[case]
+    sens = base["sensitivity"]
+    if sens is None:
+        return {}
+    out = {"as configured": case_with(config, case, {})}
+    for label, over in sens["variants"].items():
+        over = dict(over)
+        preset = over.pop("imu", None)
+        p = case_with(config, case, over)
+        if preset is not None:
+            p["scenario"]["imu"] = _imu.PRESETS[preset].to_config()
+            p["scenario"]["imu_label"] = preset
+        out[label] = p
+    return out

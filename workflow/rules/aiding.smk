@@ -76,10 +76,42 @@ rule aiding_summary:
         "../scripts/aiding_summary.py"
 
 
+# One case with a `sensitivity` key: the covariance analysis of one architecture with each
+# assumption changed in turn -> sensitivity.csv/.md (which assumption moves the number).
+rule aiding_sensitivity:
+    input:
+        code=LIBRARY_CODE,
+    output:
+        csv=report(
+            "results/aiding/{case}/sensitivity.csv",
+            caption="../report/aiding_sensitivity.rst",
+            category="Aiding",
+            subcategory="{case}",
+            labels={"case": "{case}", "table": "sensitivity (csv)"},
+        ),
+        md="results/aiding/{case}/sensitivity.md",
+    log:
+        "results/logs/aiding_sensitivity/{case}.log",
+    wildcard_constraints:
+        case=AIDING_REGEX,
+    conda:
+        "../envs/lunarnav.yaml"
+    resources:
+        runtime=job_resource("aiding_sensitivity", "runtime"),
+        mem_mb=job_resource("aiding_sensitivity", "mem_mb"),
+        cpus_per_task=job_resource("aiding_sensitivity", "cpus_per_task"),
+    params:
+        sensitivity=lambda w: AIDING_CASES[w.case]["sensitivity"],
+        variants=lambda w: lacfg.sensitivity_cases(config, w.case),
+    script:
+        "../scripts/aiding_sensitivity.py"
+
+
 rule aiding_report:
     input:
         code=LIBRARY_CODE,
         tables=[f"results/aiding/{c}/summary.csv" for c in AIDING_CASES],
+        sensitivity=lacfg.sensitivity_files(AIDING_CASES),
     output:
         report(
             "results/aiding/REPORT.md",

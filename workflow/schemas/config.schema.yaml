@@ -610,6 +610,35 @@ $defs:
       beacon: {$ref: "#/$defs/aiding_keys/beacon"}
       earth: {$ref: "#/$defs/aiding_keys/earth"}
       montecarlo: {$ref: "#/$defs/aiding_keys/montecarlo"}
+      sensitivity:
+        description: >-
+          a mapping with keys architecture, at_s, variants (covariance analyses of one IMU
+          architecture with case keys changed -> results/aiding/{case}/sensitivity.csv)
+        type: object
+        additionalProperties: false
+        required: [variants]
+        properties:
+          architecture:
+            description: an IMU architecture of the case (lunarnav.trades.ARCHITECTURES)
+            type: string
+            default: imu+all
+          at_s:
+            description: >-
+              a time in s in (0, the case duration] (when the sigma is read) -- a multiple
+              of output_interval_s
+            type: number
+            exclusiveMinimum: 0
+            default: 300
+            x-unit: s
+          variants:
+            description: >-
+              a mapping of labels to mappings of aiding keys (dotted, as in sweeps:
+              links.relay.bias_m, beacon.north_km, ...; lunarnav.aiding_config.parameters())
+              to values, or imu to an IMU preset name
+            type: object
+            minProperties: 1
+            additionalProperties:
+              type: object
   # ---- end radiometric aiding ----
 
   sign:
