@@ -207,7 +207,8 @@ aiding:
         relay: {bias_m: 0, interval_s: 1}
         beacon: {min_range_m: 0}
       architectures: [imu, radio-constellation, radio-beacon, imu+constellation, imu+beacon, imu+all]
-      montecarlo: {histories: 100, architectures: [imu+all], tracks: [circle-chelmins]}
+      # Its Monte Carlo (100 histories replayed from the chelmins-2009 cube, imu+all on the
+      # circle; about 20 s wall, 40 s CPU) is opt-in: config/extras.yaml.
       # Each of our choices put back to the study default (or another named value), one at
       # a time: the horizontal sigma of imu+all at 5 min on the first track.
       sensitivity:

@@ -209,7 +209,10 @@ def _check(c, where, scen):
             for k, v in over.items():
                 if k == "imu":
                     if v not in _imu.PRESETS:
-                        _fail(f"{w}.variants.{label}.imu", f"must be one of {', '.join(_imu.PRESETS)}, got {v!r}")
+                        _fail(
+                            f"{w}.variants.{label}.imu",
+                            f"must be one of {', '.join(_imu.PRESETS)}, got {v!r}",
+                        )
                 elif not is_parameter(k):
                     _fail(
                         f"{w}.variants.{label}.{k}",
@@ -260,7 +263,9 @@ def resolve_cases(config):
             sens = {
                 "architecture": sens.get("architecture", node["properties"]["architecture"]["default"]),
                 "at_s": sens.get("at_s", node["properties"]["at_s"]["default"]),
-                "variants": {str(k): dict(v) if isinstance(v, Mapping) else v for k, v in sens["variants"].items()},
+                "variants": {
+                    str(k): dict(v) if isinstance(v, Mapping) else v for k, v in sens["variants"].items()
+                },
             }
         tracks = entry.pop("tracks", list(scen.track_names))
         if not isinstance(tracks, list) or not tracks or any(t not in scen.track_names for t in tracks):
@@ -429,12 +434,16 @@ def architecture_sources(name, sources):
 def case_with(config, case, overrides):
     """The params of aiding ``case`` with ``{dotted key: value}`` overrides, checked.
 
+    For a covariance analysis (sweep points, sensitivity variants): the case's Monte Carlo
+    and sensitivity keys are dropped (a sweep may run the case on other tracks).
     Raises a one-line ``ValueError`` naming the key.
     """
     cfg = copy.deepcopy(dict(config))
     block = copy.deepcopy(dict(cfg.get("aiding") or {}))
+    block.pop("montecarlo", None)
     entry = copy.deepcopy(dict(block["cases"][case]))
     entry.pop("sensitivity", None)
+    entry.pop("montecarlo", None)
     for path, value in overrides.items():
         if not is_parameter(path):
             _fail(f"aiding.{path}", f"unknown aiding parameter; allowed: {', '.join(parameters())}")

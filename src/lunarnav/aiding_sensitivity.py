@@ -14,13 +14,15 @@ from . import aiding_config as _acfg
 from . import tracks as _tracks
 from . import trades as _trades
 
-__all__ = ["SENSITIVITY_COLUMNS", "sensitivity_table", "sensitivity_markdown"]
+__all__ = ["SENSITIVITY_COLUMNS", "changes_label", "sensitivity_markdown", "sensitivity_table"]
 
-#: Columns of the table: the variant, what was run, the horizontal 1-sigma and 3-sigma
-#: (sqrt(sigma_e^2 + sigma_n^2)) and its east/north parts at ``at_s`` [m], and the ratio of the
-#: horizontal sigma to the first variant's ("as configured").
+#: Columns of the table: the variant, its changed keys (:func:`changes_label`), what was
+#: run, the horizontal 1-sigma and 3-sigma (sqrt(sigma_e^2 + sigma_n^2)) and its east/north
+#: parts at ``at_s`` [m], and the ratio of the horizontal sigma to the first variant's
+#: ("as configured").
 SENSITIVITY_COLUMNS = (
     "variant",
+    "changes",
     "architecture",
     "track",
     "at_s",
@@ -52,7 +54,16 @@ def _sigma_at(params, architecture, track_name, at_s):
     return res.position_sigma[i]
 
 
-def sensitivity_table(variants, architecture, at_s, track=None):
+def changes_label(overrides):
+    """The changed keys of a variant as one string, ``key=value`` joined by ``; `` in key order
+    (``""`` for the case as configured), e.g. ``beacon.north_km=0; links.relay.bias_m=10``."""
+    return "; ".join(
+        f"{k}={overrides[k]:g}" if not isinstance(overrides[k], str) else f"{k}={overrides[k]}"
+        for k in sorted(overrides)
+    )
+
+
+def sensitivity_table(variants, architecture, at_s, track=None, changes=None):
     """Horizontal sigma of ``architecture`` at ``at_s`` for every variant of a case.
 
     Parameters
@@ -65,6 +76,9 @@ def sensitivity_table(variants, architecture, at_s, track=None):
         Time of the reported sigma (a multiple of the case's ``output_interval_s``).
     track : str or None
         Track name; default the case's first track.
+    changes : dict label -> dict or None
+        The overrides of each variant (the case's ``sensitivity.variants``), for the
+        ``changes`` column.
 
     Returns
     -------
@@ -80,6 +94,7 @@ def sensitivity_table(variants, architecture, at_s, track=None):
         rows.append(
             {
                 "variant": label,
+                "changes": changes_label((changes or {}).get(label, {})),
                 "architecture": architecture,
                 "track": tname,
                 "at_s": float(at_s),

@@ -12,6 +12,8 @@ import math
 import pandas as pd
 from scipy.stats import chi2
 
+from .aiding_sensitivity import changes_label
+from .aiding_sensitivity import sensitivity_markdown as _sensitivity_markdown
 from .constants import HOUR, KM, R_MOON
 from .layout import REPORT_LABEL, scenario_outputs
 from .netcdf import open_archive, open_cube_index
@@ -367,14 +369,162 @@ def report_from_files(resolved, table, cubes=(), lincov=(), budget=None, maxima=
 
 # ---------------------------------------------------------------------- aiding
 #: Published follow-on numbers the aiding cases compare with (anchors §0/§2, V).
+#: Published results an aiding case reproduces: case -> reference, the time [s] and value [m]
+#: of their number, what is known of their set-up (and where from), and what we chose where
+#: it is not known. Only the abstract of NASA/TM-2009-215593 could be read (NTRS 20090027870
+#: has no preview; the public copies found hold the front matter only).
 AIDING_LITERATURE = {
-    "chelmins-2009": (
-        "Chelmins, Welch, Sands, Nguyen, NASA/TM-2009-215593 (2009): EKF with two satellites, one "
-        "surface terminal and an IMU, 100-m a-priori position",
-        300.0,
-        1.0,
-    ),
+    "chelmins-2009": {
+        "ref": (
+            'Chelmins, Welch, Sands, Nguyen, "A Kalman Approach to Lunar Surface Navigation using '
+            'Radiometric and Inertial Measurements", NASA/TM-2009-215593 (2009)'
+        ),
+        "at_s": 300.0,
+        "value_m": 1.0,
+        "metric": (
+            '"position error can be reduced to 1 m after 5 min" (the abstract; whether this is a '
+            "1σ, an RSS of axes or one simulated run is not stated there)"
+        ),
+        "known": (
+            "an extended Kalman filter on radiometric and inertial measurements, two satellites, one "
+            "surface communication terminal, a 100-m a-priori position (abstract)"
+        ),
+        "chosen": (
+            "the paper's IMU (Welch & Connolly 2006 best case); one-way pseudoranges with a receiver "
+            "clock (bias and drift states) from two ELFO relays near aposelene over the pole; a two-way "
+            "range to the terminal, on a 10-m mast 1 km north of the start; 1-m white range noise at "
+            "1 Hz on every link; no signal-in-space (ephemeris) bias; every terminal range used "
+            "(min_range_m 0); the terminal position known to 0.2 m; the Earth below the horizon"
+        ),
+    },
 }
+
+
+def _row(sens, **changes):
+    """The sensitivity row whose changed keys are exactly ``changes`` (dots as ``__``), or None."""
+    if sens is None:
+        return None
+    want = changes_label({k.replace("__", "."): v for k, v in changes.items()})
+    g = sens[sens["changes"].fillna("") == want]
+    return None if g.empty else g.iloc[0]
+
+
+def _chelmins_physics(sens, df):
+    """Why the Chelmins-case number is what it is, with the numbers of its sensitivity table."""
+    ref = _row(sens)
+    if ref is None:
+        return []
+    out = [
+        "*Why the number is what it is.* Every second the filter has three ranges (two "
+        "satellites, the terminal) for three unknowns (east, north, the receiver clock; the "
+        "height is held to the surface). The two satellites stand about 44° up, one east and one "
+        "west of the rover, so their pseudoranges fix the clock and the *east* position and say "
+        "almost nothing about north; the terminal, north of the start, fixes the *north*. "
+        f"White 1-m noise at 1 Hz averages down as 1/√N: over 300 s a range is known to "
+        f"1/√300 = {1 / math.sqrt(300):.3f} m, and the difference of the two pseudoranges over "
+        f"twice the east part of their lines of sight (2 × 0.71) gives "
+        f"√2 × {1 / math.sqrt(300):.3f} / 1.43 = {math.sqrt(2 / 300) / 1.43:.3f} m in east; the clock "
+        f"noise and the IMU between updates bring the east 1σ to {ref['east_1sigma_m']:.3f} m. "
+        f"The north 1σ ({ref['north_1sigma_m']:.2f} m) is set by the terminal alone: its 0.2-m "
+        "survey bias, its range noise through a line of sight that turns as the rover drives, "
+        "and the IMU that carries the fix between ranges.",
+    ]
+    parts = []
+    r = _row(sens, beacon__north_km=0)
+    if r is not None:
+        parts.append(
+            "with the terminal at the rover's start (the study default) all three lines of sight lie "
+            "in the east-up plane: north is left to the 100-m prior, shrunk only as the track turns, "
+            f"and the horizontal 1σ at 5 min is {r['horizontal_1sigma_m']:.1f} m "
+            f"(north {r['north_1sigma_m']:.1f} m): geometry, not noise, made most of our earlier 45-m 3σ"
+        )
+    r = _row(sens, links__relay__bias_m=10)
+    if r is not None:
+        parts.append(
+            "a constant 10-m signal-in-space bias per satellite is not observable from two satellites "
+            "and a clock (the common part goes into the clock, the difference shifts the east fix by "
+            "(b₁ − b₂)/(2 × 0.71)); only the terminal's turning line of sight pins part of it, and the "
+            f"5-min horizontal 1σ becomes {r['horizontal_1sigma_m']:.2f} m "
+            f"(east {r['east_1sigma_m']:.2f} m)"
+        )
+    r = _row(sens, links__relay__interval_s=10)
+    if r is not None:
+        parts.append(
+            f"pseudoranges every 10 s instead of every second average √10 less: east "
+            f"{r['east_1sigma_m']:.2f} m"
+        )
+    if parts:
+        out += ["", "Put back one at a time: " + "; ".join(parts) + "."]
+    r = _row(
+        sens,
+        beacon__north_km=0,
+        links__relay__bias_m=10,
+        links__relay__interval_s=10,
+        links__beacon__min_range_m=200,
+    )
+    if r is not None:
+        out += [
+            "",
+            "All the study defaults together (the last row) give back our earlier number: 3σ "
+            f"{_m(r['horizontal_3sigma_m'])} after 5 min.",
+        ]
+    r = _row(sens, initial_position_sigma_m=10)
+    if r is not None:
+        out += [
+            "",
+            f"The 100-m prior no longer matters at 5 min: with a 10-m prior the 1σ is "
+            f"{r['horizontal_1sigma_m']:.2f} m, the same.",
+        ]
+    g = df[df["architecture"] == "imu+all"]
+    if len(g) and g["horizontal_3sigma_1h_m"].notna().any():
+        worst = g.loc[g["horizontal_3sigma_1h_m"].idxmax()]
+        out += [
+            "",
+            "Later in the hour the rover leaves the terminal's radio horizon (8.5 km for a 10-m mast and "
+            "a 2-m rover antenna): the two satellites alone observe east, not north, and on "
+            f"{worst['track']} the 3σ grows back to {_m(worst['horizontal_3sigma_1h_m'])} at 1 h.",
+        ]
+    return out
+
+
+#: Extra explanation of a literature case: case -> function(sensitivity table or None, summary).
+_LITERATURE_PHYSICS = {"chelmins-2009": _chelmins_physics}
+
+
+def _literature_section(name, df, sens):
+    lit = AIDING_LITERATURE[name]
+    g = df[df["architecture"] == "imu+all"]
+    if not len(g):
+        return []
+    v3 = float(g["horizontal_3sigma_5min_m"].iloc[0])
+    track = g["track"].iloc[0]
+    out = [
+        f"**Against the published result.** {lit['ref']}: {lit['metric']}. Known of their set-up: "
+        f"{lit['known']}. Not known, so chosen here: {lit['chosen']}.",
+        "",
+        f"Ours (imu+all on {track}, horizontal = both axes in the local level, the height held to the "
+        f"surface): **1σ {_m(v3 / 3)}, 3σ {_m(v3)} after {lit['at_s'] / 60:g} min**, against their "
+        f"about {lit['value_m']:g} m: the same size (our 1σ below it, our 3σ "
+        f"{'above' if v3 > lit['value_m'] else 'below'} it). What we cannot match is what the TM's "
+        "abstract does not say (their geometry, noises, rates and IMU): the sensitivity table below "
+        "shows how far each of our choices moves the number.",
+    ]
+    mc = g[g["montecarlo_histories"].fillna(0) > 0]
+    if len(mc):
+        r = mc.iloc[0]
+        out += [
+            "",
+            f"The Monte Carlo ({int(r['montecarlo_histories'])} histories of the case's own cube, the "
+            "filter closed loop) agrees with the covariance: the mean NEES lies in its χ² 95 % band for "
+            f"{100 * r['nees_in_band_fraction']:.1f} % of the epochs and "
+            f"{100 * r['within_3sigma_fraction']:.1f} % of the east/north errors lie within ±3σ.",
+        ]
+    explain = _LITERATURE_PHYSICS.get(name)
+    if explain is not None:
+        out += [""] + explain(sens, df)
+    if sens is not None:
+        out += ["", _sensitivity_markdown(sens)]
+    return out + [""]
 
 
 def _m(x):
@@ -383,7 +533,7 @@ def _m(x):
     return f"{x:,.0f} m" if x >= 100 else f"{x:.2g} m" if x < 10 else f"{x:.0f} m"
 
 
-def aiding_report(summaries, cases):
+def aiding_report(summaries, cases, sensitivity=None):
     """Plain-language REPORT section: what radiometric data buys where.
 
     Parameters
@@ -392,6 +542,8 @@ def aiding_report(summaries, cases):
         :func:`lunarnav.tables.aiding_summary_table` of each case.
     cases : dict case -> dict
         The case params (:func:`lunarnav.aiding_config.resolve_cases`).
+    sensitivity : dict case -> pandas.DataFrame or None
+        :func:`lunarnav.aiding_sensitivity.sensitivity_table` of the cases that have one.
 
     Returns
     -------
@@ -418,8 +570,13 @@ def aiding_report(summaries, cases):
             geo = (
                 f"synthetic geometry (`lunarnav.sources`): Earth at sub-Earth latitude "
                 f"{p['earth']['sub_earth_lat_deg']:g}°, {p['relay']['satellites']} Keplerian relay "
-                "satellites, "
-                "a beacon at the track start"
+                "satellites, a beacon "
+                + (
+                    f"{p['beacon']['north_km']:g} km north and {p['beacon']['east_km']:g} km east of the "
+                    "track start"
+                    if p["beacon"]["north_km"] or p["beacon"]["east_km"]
+                    else "at the track start"
+                )
             )
         out += [f"## {name}: {tr0['center_lat_deg']:g}° N, {tr0['center_lon_deg']:g}° E", "", geo + ".", ""]
         for track, g in df.groupby("track", sort=False):
@@ -452,21 +609,5 @@ def aiding_report(summaries, cases):
                 )
             out += [f"- **{track}**: " + "; ".join(words) + ".", ""]
         if name in AIDING_LITERATURE:
-            ref, t_ref, value = AIDING_LITERATURE[name]
-            g = df[df["architecture"] == "imu+all"]
-            if len(g):
-                v = float(g["horizontal_3sigma_5min_m"].iloc[0])
-                out += [
-                    f"**Against the published result.** {ref}: about {value:g} m after {t_ref / 60:g} min. "
-                    f"Ours (imu+all, same prior and source count): horizontal 3σ {_m(v)} (1σ {_m(v / 3)}) "
-                    "after 5 min. Differences in assumptions: our geometry is synthetic (two-body ELFO "
-                    "relays "
-                    "near aposelene, a smooth-sphere beacon horizon, the beacon unused within its 200-m "
-                    "min_range), our IMU is the paper's best case (not theirs), the range and pseudorange "
-                    "noises, biases and rates are the anchors' defaults (several unverified), the "
-                    "satellites' "
-                    "signal-in-space error is a 10-m bias per satellite, and their error metric (1σ, RSS or "
-                    "a single run) is not restated here.",
-                    "",
-                ]
+            out += _literature_section(name, df, (sensitivity or {}).get(name))
     return "\n".join(out)

@@ -18,7 +18,8 @@ def main(job):
     log = _helpers.configure_logging(job)
     cases = job.params.cases
     summaries = {Path(f).parent.name: pd.read_csv(f) for f in job.input.tables}
-    text = report.aiding_report(summaries, cases)
+    sensitivity = {Path(f).parent.name: pd.read_csv(f) for f in job.input.sensitivity}
+    text = report.aiding_report(summaries, cases, sensitivity)
     with netcdf.atomic_path(job.output[0]) as tmp:
         tmp.write_text(text)
     log.info("wrote %s", job.output[0])

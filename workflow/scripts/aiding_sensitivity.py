@@ -13,7 +13,9 @@ from lunarnav import aiding_sensitivity, netcdf
 def main(job):
     log = _helpers.configure_logging(job)
     sens = job.params.sensitivity
-    df = aiding_sensitivity.sensitivity_table(job.params.variants, sens["architecture"], sens["at_s"])
+    df = aiding_sensitivity.sensitivity_table(
+        job.params.variants, sens["architecture"], sens["at_s"], changes=sens["variants"]
+    )
     with netcdf.atomic_path(job.output.csv) as tmp:
         df.to_csv(tmp, index=False, float_format="%.9g")
     with netcdf.atomic_path(job.output.md) as tmp:
