@@ -84,7 +84,7 @@ scenarios:
   chelmins-2009:
     tracks: [circle-chelmins, straight-chelmins]
     histories: 100
-    histories_per_job: 50
+    histories_per_job: 100
     imu: paper-best-case
     duration_h: 1
     rate_hz: 1
