@@ -34,10 +34,7 @@ epoch: "2006-05-01T00:00:00Z"
 # built on one, e.g.
 #   tracks:
 #     cruise: {preset: straight, speed_profile: trapezoid, ramp_time_s: 600}
-tracks:
-  # Chelmins et al. 2009 (scenario chelmins-2009): the paper's tracks centred at 89.5 S.
-  circle-chelmins: {preset: circle, center_lat_deg: -89.5}
-  straight-chelmins: {preset: straight, center_lat_deg: -89.5}
+tracks: {}
 
 scenarios:
   # NASA/TM-2006-214354 (Welch & Connolly 2006), figures 3 and 4: both tracks, 20
@@ -82,7 +79,9 @@ scenarios:
   # chelmins-2009: the paper's IMU and tracks at 89.5 S for 1 h (their result is at 5 min),
   # 100 histories so that the aided filter's Monte Carlo replays its own cube.
   chelmins-2009:
-    tracks: [circle-chelmins, straight-chelmins]
+    tracks:                  # the paper's two tracks centred at 89.5 S
+      circle-chelmins: {preset: circle, center_lat_deg: -89.5}
+      straight-chelmins: {preset: straight, center_lat_deg: -89.5}
     histories: 100
     histories_per_job: 100
     imu: paper-best-case
