@@ -61,7 +61,7 @@ aiding:
     far-side:
       montecarlo: {histories: 100, architectures: [imu+all], tracks: [circle-far-side]}
     # Chelmins et al. 2009: 100 histories of the chelmins-2009 cube (1 h). Measured: NEES in
-    # its 95 % band for 96.7 % of the epochs, 99.1 % of the errors within +-3 sigma; 19.5 s
-    # wall on 2 threads.
+    # its 95 % band for 96.7 % of the epochs, 99.1 % of the errors within +-3 sigma; 8-20 s
+    # wall on 2 threads (idle or shared machine).
     chelmins-2009:
       montecarlo: {histories: 100, architectures: [imu+all], tracks: [circle-chelmins]}

@@ -12,10 +12,12 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import yaml
+from conftest import make_workdir, snakemake
 
-from lunarnav import aiding, aiding_sensitivity, tracks
+from lunarnav import aiding, aiding_sensitivity, products, report, tables, tracks, trades
 from lunarnav import aiding_config as acfg
 from lunarnav import measurements as M
 from lunarnav.constants import DEG, GM_MOON, R_MOON
@@ -203,3 +205,74 @@ def test_sensitivity_variants_change_only_their_keys():
     for p in v.values():
         assert p["sensitivity"] is None and p["montecarlo"]["architectures"] == []
         assert dataclasses.asdict(acfg.case_objects(p)[1]) == dataclasses.asdict(acfg.case_objects(ref)[1])
+
+
+def test_report_puts_our_number_beside_theirs_with_the_metric():
+    """The REPORT states their number, ours as 1-sigma and 3-sigma horizontal, and the table."""
+    p = _case()
+    sc = acfg.case_scenario(p)
+    tr = tracks.make_track(sc.track("circle-chelmins"), tracks.time_grid(600.0, 1.0))
+    links, clock = acfg.case_objects(p)
+    res = trades.run(
+        tr,
+        sc.imu,
+        acfg.case_sources(p, tr),
+        links,
+        clock,
+        p["architectures"],
+        initial_position_sigma=p["initial_position_sigma_m"],
+        output_interval_s=60.0,
+    )
+    df = tables.aiding_summary_table([products.aiding_dataset(res, tr, p)], p["converge_threshold_m"])
+    sens = aiding_sensitivity.sensitivity_table(
+        {"as configured": p, "at the start": _case(**{"beacon.north_km": 0})},
+        "imu+all",
+        300.0,
+        changes={"at the start": {"beacon.north_km": 0}},
+    )
+    text = report.aiding_report({CASE: df}, {CASE: acfg.resolve_cases(CONFIG)[CASE]}, {CASE: sens})
+    v3 = float(df.loc[df["architecture"] == "imu+all", "horizontal_3sigma_5min_m"].iloc[0])
+    assert "NASA/TM-2009-215593" in text and "about 1 m" in text
+    assert f"1σ {v3 / 3:.2g} m, 3σ {v3:.2g} m after 5 min" in text
+    assert "with the terminal at the rover's start" in text  # the row found by its changed key
+    assert "| at the start |" in text and "1 km north" in text
+
+
+@pytest.mark.slow
+def test_workflow_sensitivity_rule_and_report(tmp_path):
+    """A tiny case with a sensitivity key: rule aiding_sensitivity writes the table, the
+    REPORT's aiding section runs on it; the default bias restated changes nothing, no bias
+    never hurts."""
+    config = {
+        "seed": 3,
+        "epoch": "2006-05-01T00:00:00Z",
+        "maxima_histories": 0,
+        "scenarios": {
+            "s": {"tracks": ["circle"], "duration_h": 0.25, "histories": 2, "histories_per_job": 2}
+        },
+        "aiding": {
+            "cases": {
+                "c": {
+                    "scenario": "s",
+                    "initial_position_sigma_m": 100,
+                    "architectures": ["imu", "imu+all"],
+                    "sensitivity": {
+                        "at_s": 600,
+                        "variants": {
+                            "SISE 10 m": {"links.relay.bias_m": 10},
+                            "SISE 0": {"links.relay.bias_m": 0},
+                        },
+                    },
+                }
+            }
+        },
+    }
+    work = make_workdir(tmp_path, config)
+    snakemake(work, "--cores", "2", "results/aiding/REPORT.md")
+    df = pd.read_csv(work / "results/aiding/c/sensitivity.csv")
+    assert list(df["variant"]) == ["as configured", "SISE 10 m", "SISE 0"]
+    assert list(df["changes"].fillna("")) == ["", "links.relay.bias_m=10", "links.relay.bias_m=0"]
+    h = df.set_index("variant")["horizontal_1sigma_m"]
+    assert h["as configured"] == pytest.approx(h["SISE 10 m"])  # 10 m is the default
+    assert h["SISE 0"] <= h["as configured"]  # a known bias never hurts
+    assert "| SISE 0 |" in (work / "results/aiding/c/sensitivity.md").read_text()
