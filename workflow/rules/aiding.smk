@@ -96,6 +96,8 @@ rule aiding_sensitivity:
         md="results/aiding/{case}/sensitivity.md",
     log:
         "results/logs/aiding_sensitivity/{case}.log",
+    benchmark:
+        "results/benchmarks/aiding_sensitivity/{case}.tsv"
     wildcard_constraints:
         case=AIDING_REGEX,
     conda:
