@@ -181,10 +181,16 @@ def site_rows(cubes, lincovs):
 
 def _with_reference(df, reference):
     """Add ``lincov_relative_to_reference``: LinCov 1-sigma over that of the reference
-    scenario's track of the same kind, minus 1 (NaN without one)."""
+    scenario's track of the same kind at the same time, minus 1 (NaN without one, or for a
+    run of another length)."""
     ref = df[df["scenario"] == reference].drop_duplicates("kind").set_index("kind")
-    base = df["kind"].map(ref["lincov_horizontal_1sigma_km"]) if len(ref) else math.nan
-    df["lincov_relative_to_reference"] = df["lincov_horizontal_1sigma_km"] / base - 1.0
+    if not len(ref):
+        df["lincov_relative_to_reference"] = math.nan
+        return df
+    base = df["kind"].map(ref["lincov_horizontal_1sigma_km"])
+    same_time = np.isclose(df["at_h"], df["kind"].map(ref["at_h"]), rtol=0, atol=1e-9)
+    relative = df["lincov_horizontal_1sigma_km"] / base - 1.0
+    df["lincov_relative_to_reference"] = np.where(same_time, relative, np.nan)
     return df
 
 
