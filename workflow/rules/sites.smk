@@ -24,6 +24,8 @@ rule sites_table:
         ),
     log:
         "results/logs/sites/table.log",
+    benchmark:
+        "results/benchmarks/sites_table/table.tsv"
     conda:
         "../envs/lunarnav.yaml"
     resources:
@@ -51,6 +53,8 @@ rule sites_report:
         ),
     log:
         "results/logs/sites/report.log",
+    benchmark:
+        "results/benchmarks/sites_report/report.tsv"
     conda:
         "../envs/lunarnav.yaml"
     resources:
@@ -82,6 +86,8 @@ rule latitude_report:
         ),
     log:
         "results/logs/sweeps/{sweep}/report.log",
+    benchmark:
+        "results/benchmarks/latitude_report/{sweep}.tsv"
     wildcard_constraints:
         sweep="|".join(re.escape(s) for s in LATITUDE_SWEEPS) or "(?!x)x",
     conda:
