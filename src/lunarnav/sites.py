@@ -248,6 +248,11 @@ def write_sites(df, csv_path, md_path):
         tmp.write_text(sites_markdown(df, title="Sites side by side: the paper's IMU at every site"))
 
 
+def _percent(x):
+    """A fraction as a percentage: ``0.42 %``; below 0.01 % with its exponent (``1.2e-11 %``)."""
+    return f"{100 * x:.2f} %" if abs(x) >= 1e-4 or x == 0 else f"{100 * x:.1e} %"
+
+
 def _site_text(lat, lon):
     ns = "S" if lat < 0 else "N"
     lon = (lon + 180.0) % 360.0 - 180.0
@@ -333,16 +338,22 @@ def sites_markdown(df, title=None, level=2, link=None, physics=True, highlight=N
         ),
         "",
     ]
-    ref = df[np.isfinite(df["lincov_relative_to_reference"])]
-    if len(ref):
-        worst = ref.loc[ref["lincov_relative_to_reference"].abs().idxmax()]
+    rel = df["lincov_relative_to_reference"]
+    compared = df[np.isfinite(rel) & (rel != 0.0)]
+    if len(compared):
+        worst = compared.loc[compared["lincov_relative_to_reference"].abs().idxmax()]
         out += [
-            "The LinCov 6-h horizontal error differs from the paper's site by at most "
-            f"{100 * abs(worst['lincov_relative_to_reference']):.2f} % ({worst['scenario']}, "
+            f"The LinCov horizontal error at {worst['at_h']:g} h differs from the paper's site by at most "
+            f"{_percent(abs(worst['lincov_relative_to_reference']))} ({worst['scenario']}, "
             f"{worst['track']}). The Monte Carlo histories share the paper scenario's seeds, so a site "
             "whose physics equals the paper's (the far side: the paper's site turned by 180 deg about the "
             "spin axis) repeats its maxima; elsewhere the maxima of 20 histories scatter by tens of "
             "percent between seeds (see each scenario's maxima section), far more than the sites differ.",
+            "",
+        ]
+    if (~np.isfinite(rel)).any():
+        out += [
+            "A '-' in the last column: no run of the paper's site of the same length to compare with.",
             "",
         ]
     if physics:
