@@ -47,7 +47,8 @@ SITE_TRACKS = {
 
 
 def _write_scenario(tmp, config, name):
-    """Real files of one scenario: per track the truth, noise, one batch, the cube, the LinCov."""
+    """Real files of one scenario: per track the truth, noise, one batch, the cube, the LinCov
+    (six 6-h tracks of 2 histories: about 6 s in all)."""
     sc = S.resolve_scenario(config, name)
     resolved = S.resolved_config(sc)
     store = storage.resolve_storage(
@@ -129,7 +130,6 @@ def table(files):
     return sites.sites_table(cubes[::-1], lcs[::-1], order=list(SITE_TRACKS), reference="paper")
 
 
-@pytest.mark.slow  # 6-h runs of 6 tracks: ~15 s
 def test_paper_rows_equal_the_numbers_read_from_the_files(files, table):
     """MC: the largest sqrt(e^2 + n^2) over the stored (full-rate, float64) errors of the
     cube's batches, at 6 h and over the run; LinCov: hypot of the file's position_sigma at 6 h."""
@@ -158,7 +158,6 @@ def test_paper_rows_equal_the_numbers_read_from_the_files(files, table):
         assert 0.5 < row["lincov_horizontal_1sigma_km"] < 5
 
 
-@pytest.mark.slow  # 6-h runs of 6 tracks: ~15 s
 def test_far_side_rows_equal_the_paper_rows(table):
     """(0 N, 180 E) is (0 N, 0 E) turned by pi about the spin axis: on a spherical, uniformly
     rotating Moon with the same seeds every number is the same to rounding."""
@@ -176,7 +175,6 @@ def test_far_side_rows_equal_the_paper_rows(table):
     assert np.allclose(np.abs(lon), 180.0)
 
 
-@pytest.mark.slow  # 6-h runs of 6 tracks: ~15 s
 def test_south_pole_is_in_the_grid_frame_and_within_a_percent_of_the_equator(table):
     """The Schuler loop sqrt(g/R) does not depend on latitude; the Moon's rotation, 55 x the
     gyro bias, adds terms of a few tenths of a percent over 6 h."""
@@ -231,7 +229,6 @@ def _axis_cells(text, track_names):
     return cells
 
 
-@pytest.mark.slow  # 6-h runs of 6 tracks: ~15 s
 def test_grid_scenario_report_says_grid_east_north(files, table, tmp_path):
     """The pole tracks' files say error_frame = grid: every axis cell of their rows says
     'grid east'/'grid north', none a bare 'east'/'north'; the paper's rows the opposite."""
@@ -252,7 +249,6 @@ def test_grid_scenario_report_says_grid_east_north(files, table, tmp_path):
     assert "results/sites/REPORT.md" in paper
 
 
-@pytest.mark.slow  # 6-h runs of 6 tracks: ~15 s
 def test_latitude_section_from_a_sweep_summary(files, table):
     """A latitude sweep summary (LinCov rows at -90 and 0 deg) -> the table against latitude
     and the measured spread, within 1 % (the Schuler loop is the same at every latitude)."""
