@@ -9,6 +9,7 @@ first on the path must not be what the jobs run.
 
 import importlib.util
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -178,3 +179,20 @@ def test_jobs_run_the_checkouts_package_not_another_one_on_the_path(tmp_path):
     # the library for the job sizes) or in the job, never the working copy first on the path
     out = proc.stdout + proc.stderr
     assert "broken checkout" in out and str(work / "src" / "lunarnav") in out, out[-3000:]
+
+
+def test_every_rule_logs_and_benchmarks_under_its_own_name():
+    """Each job's log and Snakemake benchmark file sit at results/{logs,benchmarks}/<rule>/..., the
+    same path but for the folder and suffix (benchmarks/pipeline.py reads them per rule)."""
+    rules = {}
+    for smk in sorted((ROOT / "workflow" / "rules").glob("*.smk")):
+        for block in re.split(r"\n(?=rule )", smk.read_text()):
+            m = re.match(r"rule (\w+):", block)
+            if m and m.group(1) != "all":
+                log = re.search(r"\n    log:\n        \"([^\"]+)\"", block)
+                bench = re.search(r"\n    benchmark:\n        \"([^\"]+)\"", block)
+                rules[m.group(1)] = (log and log.group(1), bench and bench.group(1))
+    assert len(rules) >= 19
+    for rule, (log, bench) in rules.items():
+        assert log and log.startswith(f"results/logs/{rule}/") and log.endswith(".log"), rule
+        assert bench == "results/benchmarks/" + log[len("results/logs/") : -len(".log")] + ".tsv", rule

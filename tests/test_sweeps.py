@@ -296,7 +296,7 @@ def test_workflow_sweep_runs_and_adding_a_value_schedules_only_the_new_point(tmp
     assert set(points + summary) <= set(_planned(tmp_path))  # rule all asks for the sweep
 
     snakemake(tmp_path, "--cores", "2", f"{base}/summary.csv")
-    for path in points + summary + ["results/logs/sweeps/tw/summary.log"]:
+    for path in points + summary + ["results/logs/sweep_summary/tw.log"]:
         assert (tmp_path / path).is_file(), path
     df = pd.read_csv(tmp_path / base / "summary.csv")
     assert len(df) == 2 * 2 and set(df["track"]) == {"circle", "straight"}

@@ -126,9 +126,9 @@ rule aiding_report:
             labels={"report": "what radiometric data buys where"},
         ),
     log:
-        "results/logs/aiding_report.log",
+        "results/logs/aiding_report/aiding_report.log",
     benchmark:
-        "results/benchmarks/aiding_report.tsv"
+        "results/benchmarks/aiding_report/aiding_report.tsv"
     conda:
         "../envs/lunarnav.yaml"
     resources:

@@ -46,9 +46,9 @@ rule earth_month:
         ),
         csv="results/sky/earth-elevation-month.csv",
     log:
-        "results/logs/sky/earth-elevation-month.log",
+        "results/logs/earth_month/earth-elevation-month.log",
     benchmark:
-        "results/benchmarks/sky/earth-elevation-month.tsv"
+        "results/benchmarks/earth_month/earth-elevation-month.tsv"
     conda:
         "../envs/lunarnav.yaml"
     resources:

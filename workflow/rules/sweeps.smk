@@ -21,9 +21,9 @@ rule sweep_point:
     output:
         "results/sweeps/{sweep}/points/{point}.nc",
     log:
-        "results/logs/sweeps/{sweep}/points/{point}.log",
+        "results/logs/sweep_point/{sweep}/{point}.log",
     benchmark:
-        "results/benchmarks/sweeps/{sweep}/points/{point}.tsv"
+        "results/benchmarks/sweep_point/{sweep}/{point}.tsv"
     wildcard_constraints:
         sweep=SWEEP_REGEX,
         point=lsweeps.POINT_REGEX,
@@ -65,9 +65,9 @@ rule sweep_summary:
             labels={"sweep": "{sweep}", "content": "figure", "format": "png"},
         ),
     log:
-        "results/logs/sweeps/{sweep}/summary.log",
+        "results/logs/sweep_summary/{sweep}.log",
     benchmark:
-        "results/benchmarks/sweeps/{sweep}/summary.tsv"
+        "results/benchmarks/sweep_summary/{sweep}.tsv"
     wildcard_constraints:
         sweep=SWEEP_REGEX,
     conda:
