@@ -23,7 +23,7 @@ rule sites_table:
             labels={"table": "sites side by side", "format": "md"},
         ),
     log:
-        "results/logs/sites/table.log",
+        "results/logs/sites_table/table.log",
     benchmark:
         "results/benchmarks/sites_table/table.tsv"
     conda:
@@ -52,7 +52,7 @@ rule sites_report:
             labels={"report": "sites side by side"},
         ),
     log:
-        "results/logs/sites/report.log",
+        "results/logs/sites_report/report.log",
     benchmark:
         "results/benchmarks/sites_report/report.tsv"
     conda:
@@ -85,7 +85,7 @@ rule latitude_report:
             labels={"sweep": "{sweep}", "content": "report"},
         ),
     log:
-        "results/logs/sweeps/{sweep}/report.log",
+        "results/logs/latitude_report/{sweep}.log",
     benchmark:
         "results/benchmarks/latitude_report/{sweep}.tsv"
     wildcard_constraints:
