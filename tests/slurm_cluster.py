@@ -43,8 +43,39 @@ def missing_tools():
 SYSTEM_CONF = Path("/etc/slurm/slurm.conf")
 
 
+def _daemons_using(folder):
+    """PIDs of processes whose command line names ``folder`` (a test cluster's daemons)."""
+    pids = []
+    for proc in Path("/proc").glob("[0-9]*"):
+        try:
+            if str(folder).encode() in (proc / "cmdline").read_bytes():
+                pids.append(int(proc.name))
+        except OSError:
+            continue
+    return pids
+
+
+def remove_stale_test_link():
+    """Remove :data:`SYSTEM_CONF` if it is a link left by an earlier test cluster whose daemons are gone.
+
+    A test killed before its teardown (a cancelled CI run) leaves the symbolic link to its
+    ``/tmp/lunarnav-slurm-*/slurm.conf``; with no daemon of that folder running it configures
+    nothing. A real configuration, or a test cluster that still runs, is left alone.
+    """
+    if not SYSTEM_CONF.is_symlink():
+        return False
+    target = Path(os.readlink(SYSTEM_CONF))
+    if not target.parent.name.startswith("lunarnav-slurm-") or _daemons_using(target.parent):
+        return False
+    SYSTEM_CONF.unlink()
+    shutil.rmtree(target.parent, ignore_errors=True)
+    return True
+
+
 def system_config_in_the_way():
-    """True if a SLURM configuration of this machine exists at :data:`SYSTEM_CONF`."""
+    """True if a SLURM configuration of this machine exists at :data:`SYSTEM_CONF`
+    (a stale link of an earlier test cluster is removed first)."""
+    remove_stale_test_link()
     return SYSTEM_CONF.exists() or SYSTEM_CONF.is_symlink()
 
 
