@@ -238,6 +238,8 @@ def test_grid_scenario_report_says_grid_east_north(files, table, tmp_path):
     assert not {"east", "north"} & set(cells)
     assert re.search(r"straight-south-pole \(figure|circle-south-pole", pole)
     assert "This site beside the paper's" in pole and "grid east/grid north" in pole
+    # not held against the paper's bounds, for the right reason: other tracks, not another length
+    assert "are not the paper's tracks at its site" in pole and "this run lasts" not in pole
     # the section's rows: the paper's site first, then this one (bold), as in the sites table
     rows = [line for line in pole.splitlines() if line.startswith(("| paper ", "| **south-pole**"))]
     assert [r.split("|")[1].strip() for r in rows] == ["paper", "paper", "**south-pole**", "**south-pole**"]

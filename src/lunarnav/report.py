@@ -149,12 +149,19 @@ def scenario_report(df, resolved, files=None, sections=None):
         if not disagree and not disagree_up:
             lines += ["- Nothing: every compared axis agrees."]
     else:
+        others = [t for t in tracks_cfg if t not in PAPER_BOUNDS_KM]
+        why = []
+        if others:
+            verb = "is not one of" if len(others) == 1 else "are not"
+            why.append(f"{', '.join(others)} {verb} the paper's tracks at its site")
+        if float(r["duration_h"]) != 6.0:
+            why.append(f"this run lasts {r['duration_h']:g} h")
         lines += [
             "## Comparison with the paper",
             "",
             f"- Not comparable on the horizontal axes: the paper's bounds are the maxima of 20 "
-            f"histories over the whole 6-h runs of its circle and straight tracks, and this run "
-            f"lasts {r['duration_h']:g} h on {', '.join(tracks_cfg)}.",
+            f"histories over the whole 6-h runs of its circle and straight tracks near (0 N, 0 E), "
+            f"and {' and '.join(why) or 'no bound applies to ' + ', '.join(tracks_cfg)}.",
         ]
         lines += [f"- {x}" for x in disagree_up]
     lines += [
