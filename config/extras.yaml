@@ -38,6 +38,17 @@ sweeps:
       aiding.beacon.mast_m: [2, 5, 10, 20]
       aiding.links.beacon.interval_s: [1, 10]
 
+  # ... and IMU + relays at the south pole (12 satellites of navi613-12, the real sky, 6 h)
+  # against the pseudorange noise and the update interval (the measurement-noise sweep).
+  relay-noise:
+    base: south-pole-earth-up
+    method: aiding
+    aiding: {case: south-pole-earth-up, architecture: imu+constellation}
+    tracks: [circle-south-pole]
+    grid:
+      aiding.links.relay.range_m: [0.3, 1, 3, 10]
+      aiding.links.relay.interval_s: [1, 10, 60]
+
   # LinCov: the paper's IMU and tracks centred at latitudes -90..90 deg (0 E); at +-90 deg
   # the circle goes round the pole and the straight track crosses it (grid error frame).
   # The 6-h error moves by < 0.5 %; north and south differ because the clockwise circle

@@ -19,7 +19,7 @@ import pytest
 import yaml
 from conftest import make_workdir, planned_outputs, snakemake
 
-from lunarnav import lincov, netcdf, strapdown, tracks
+from lunarnav import lincov, netcdf, plots, strapdown, tracks
 from lunarnav import scenario as lscen
 from lunarnav import sweeps as S
 
@@ -333,3 +333,28 @@ def test_workflow_sweep_runs_and_adding_a_value_schedules_only_the_new_point(tmp
     assert _planned(tmp_path, f"{base}/summary.csv") == sorted(
         [f"{base}/points/gyro_bias_deg_per_h~1/accel_bias_mg~0.06.nc"] + summary
     )
+
+
+@pytest.mark.parametrize("final_m, unit", [(0.25, "m"), (450.0, "m"), (600.0, "km")])
+def test_summary_figure_unit_follows_the_errors(final_m, unit):
+    """Aided filters reach centimetres: their sweep figure reads in metres; IMU-only studies in km.
+    The plotted values are the rows' metres divided by that unit, whatever it is."""
+    rows = [
+        {
+            "point": f"range_m~{x:g}",
+            "track": "circle",
+            "duration_h": 6.0,
+            "aiding.links.relay.range_m": x,
+            "horizontal_3sigma_final_m": final_m * x,
+            "horizontal_3sigma_peak_m": final_m * x,
+            "max_abs_horizontal_m": math.nan,
+        }
+        for x in (1.0, 2.0)
+    ]
+    fig = plots.sweep_summary_figure(rows, ["aiding.links.relay.range_m"], "aiding", title="t " * 80)
+    ax = fig.axes[0]
+    assert ax.get_ylabel().endswith(f"[{unit}]")
+    scale = 1000.0 if unit == "km" else 1.0
+    np.testing.assert_allclose(ax.lines[0].get_ydata(), [final_m / scale, 2 * final_m / scale])
+    assert "\n" in fig.get_suptitle()  # a long title wraps to the figure's width
+    plots.plt.close(fig)

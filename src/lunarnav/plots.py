@@ -12,6 +12,8 @@ as dotted lines and a LinCov +/-3-sigma envelope (the LinCov file
 
 from __future__ import annotations
 
+import textwrap
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -317,9 +319,13 @@ def sweep_summary_figure(rows, grid_params, method, title=None):
             break
     duration = rows[0]["duration_h"]
     sig = {"lincov": "LinCov", "aiding": "aided-filter"}.get(method, "sample-std")
-    fig, axes = plt.subplots(
-        1, len(tracks), figsize=(5.2 * len(tracks) + 0.6, 4.6), squeeze=False, constrained_layout=True
-    )
+    # kilometres for the IMU-only studies, metres where every plotted error is below 1 km
+    # (aided filters): one unit for the whole figure
+    cols = ["horizontal_3sigma_final_m", "horizontal_3sigma_peak_m", "max_abs_horizontal_m"]
+    values = [float(r[c]) for r in rows for c in cols if _is_number(r.get(c)) and np.isfinite(float(r[c]))]
+    scale, unit = (KM, "km") if not values or max(values) >= KM else (1.0, "m")
+    width_in = 5.2 * len(tracks) + 0.6
+    fig, axes = plt.subplots(1, len(tracks), figsize=(width_in, 4.6), squeeze=False, constrained_layout=True)
     for ax, track in zip(axes[0], tracks):
         if xparam is not None:
             others = [p for p in grid_params if p != xparam]
@@ -332,13 +338,13 @@ def sweep_summary_figure(rows, grid_params, method, title=None):
             for color, (key, pts) in zip(colors, groups.items()):
                 pts = sorted(pts, key=lambda p: first[p][xparam])
                 x = np.array([first[p][xparam] for p in pts], dtype=float)
-                y = np.array([by[(p, track)]["horizontal_3sigma_final_m"] for p in pts]) / KM
+                y = np.array([by[(p, track)]["horizontal_3sigma_final_m"] for p in pts]) / scale
                 label = ", ".join(_param_text(o, v) for o, v in zip(others, key)) or f"{sig} 3σ"
                 ax.plot(x, y, "o-", color=color, lw=1.5, ms=4, label=label)
                 xs_all.append(x)
                 ys_all.append(y)
                 if method == "montecarlo":
-                    ym = np.array([by[(p, track)]["max_abs_horizontal_m"] for p in pts]) / KM
+                    ym = np.array([by[(p, track)]["max_abs_horizontal_m"] for p in pts]) / scale
                     ax.plot(x, ym, "s--", color=color, lw=1.0, ms=3, label=f"max |error|, {label}")
                     ys_all.append(ym)
             x = np.concatenate(xs_all)
@@ -349,7 +355,7 @@ def sweep_summary_figure(rows, grid_params, method, title=None):
                 ax.set_yscale("log")
                 _plain_log_ticks(ax.yaxis)
             ax.set_xlabel(_param_text(xparam))
-            ax.set_ylabel(f"horizontal 3σ position error at {duration:g} h [km]")
+            ax.set_ylabel(f"horizontal 3σ position error at {duration:g} h [{unit}]")
             ax.grid(True, which="both", alpha=0.3)
         else:
             labels = ["\n".join(_param_text(g, first[p][g]) for g in grid_params) for p in points]
@@ -369,17 +375,20 @@ def sweep_summary_figure(rows, grid_params, method, title=None):
             xpos = np.arange(len(points))
             colors = plt.get_cmap("tab10")(np.arange(n))
             for i, (label, col) in enumerate(series):
-                y = np.array([by[(p, track)][col] for p in points]) / KM
+                y = np.array([by[(p, track)][col] for p in points]) / scale
                 bars = ax.bar(xpos + (i - (n - 1) / 2) * width, y, width, color=colors[i], label=label)
                 ax.bar_label(bars, fmt="%.2f", fontsize=6, padding=1)
             ax.set_xticks(xpos, labels, fontsize=8)
             ax.set_ylim(0.0, 1.4 * ax.get_ylim()[1])
-            ax.set_ylabel("position error [km]")
+            ax.set_ylabel(f"position error [{unit}]")
             ax.grid(True, axis="y", alpha=0.3)
         ax.set_title(f"{track} track", fontsize=10)
         ax.legend(fontsize=7, frameon=False, loc="upper left", ncols=2 if xparam is None else 1)
     if title:
-        fig.suptitle(title, fontsize=11)
+        # wrapped to the figure's width (about 11 characters per inch at 11 pt)
+        fig.suptitle(
+            textwrap.fill(title, width=max(40, int(11 * width_in)), break_on_hyphens=False), fontsize=11
+        )
     return fig
 
 
