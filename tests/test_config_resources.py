@@ -7,6 +7,7 @@ import pytest
 from conftest import TINY, make_workdir, snakemake
 
 from lunarnav import resources, scenario
+from lunarnav import sites as sites_mod
 from lunarnav import study as lstudy
 
 F8 = 8  # bytes per float64
@@ -72,9 +73,13 @@ def test_dry_run_has_the_estimated_job_count(tmp_path):
     work = make_workdir(tmp_path, cfg)
     proc = snakemake(work, "-n")
     total = int(re.search(r"^total\s+(\d+)", proc.stdout + proc.stderr, re.MULTILINE).group(1))
-    est = lstudy.check_study(cfg).estimates
-    # + rule all and the study-level sky figure (earth_month), besides the scenarios' jobs
-    assert total == sum(e.jobs for e in est) + 2
+    study = lstudy.check_study(cfg)
+    est = study.estimates
+    # + rule all and the study-level sky figure (earth_month), besides the scenarios' jobs,
+    # and the sites table and report when a scenario is a site (the paper's IMU on its tracks)
+    sites = any(sites_mod.is_site_scenario(scenario.resolved_config(sc)) for sc in study.scenarios.values())
+    assert sites  # the tiny study runs the paper's IMU on its two tracks
+    assert total == sum(e.jobs for e in est) + 2 + 2 * sites
 
 
 @pytest.mark.slow
