@@ -2,7 +2,8 @@
 #
 #   snakemake --cores 2 --configfile config/extras.yaml
 #
-# runs the default study plus what is below (about 30 more jobs; with a target, put the
+# runs the default study plus what is below (62 more jobs, 206 in all: 6 min 48 s on 2 idle
+# cores from an empty results/, measured 2026-12-15; with a target, put the
 # target before --configfile, which takes every word after it as a file). They are not in the
 # default run to keep it to a few minutes on 2 cores.
 
