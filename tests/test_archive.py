@@ -11,11 +11,10 @@ import netCDF4
 import numpy as np
 import pytest
 import xarray as xr
+from track_files import write_track_files
 
 from lunarnav import (
     archive,
-    batching,
-    imu,
     netcdf,
     products,
     recovery,
@@ -23,7 +22,6 @@ from lunarnav import (
     storage,
     strapdown,
     tables,
-    tracks,
 )
 from lunarnav import scenario as S
 from lunarnav.navigation_errors import history_statistics
@@ -49,46 +47,8 @@ def build(tmp, archive_cfg, histories=5, per_job=2, minutes=4, chunk=1):
         },
     }
     sc = S.resolve_scenario(config, "s")
-    track = tracks.make_track(sc.track("circle"), sc.time_grid())
     r = tmp / "results"
-    netcdf.write_netcdf(
-        products.track_dataset(track, sc.epoch, S.track_params(sc, "circle"), scenario="s"),
-        r / "tracks/s/circle.nc",
-    )
-    h = np.arange(sc.histories)
-    netcdf.write_netcdf(
-        products.noise_dataset(
-            imu.sample_errors(sc.imu, sc.seed, h),
-            imu.seed_material(sc.seed, h),
-            sc.imu,
-            sc.epoch,
-            S.noise_params(sc),
-            name="s.circle",
-        ),
-        r / "noise/s/circle.nc",
-    )
-    store = sc.storage
-    files = []
-    for first, stop in S.job_batches(sc):
-        res = batching.propagate_batch(
-            track,
-            sc.imu,
-            sc.seed,
-            np.arange(first, stop),
-            sc.vertical,
-            storage.store_stride(store, sc.rate_hz),
-            tables.checkpoint_times(track.t),
-            store.variables,
-            chunk=chunk,
-        )
-        f = r / f"runs/s/circle/batch{first}-{stop}.nc"
-        archive.write_batch(res, f, store, sc.epoch)
-        files.append(f)
-    truth = netcdf.open_archive(r / "tracks/s/circle.nc", decode_times=False)
-    noise = netcdf.open_archive(r / "noise/s/circle.nc", decode_times=False)
-    archive.write_cube(
-        files, r, truth, noise, S.resolved_config(sc, tracks=["circle"]), "circle", r / "cubes/s/circle.nc"
-    )
+    track, files = write_track_files(r, sc, "s", "circle", chunk=chunk)
     return sc, track, r, files
 
 

@@ -19,13 +19,10 @@ import pytest
 import xarray as xr
 import yaml
 from conftest import ROOT, make_workdir, planned_outputs, snakemake
+from track_files import write_track_files
 
 from lunarnav import (
-    archive,
-    batching,
-    imu,
     lincov,
-    navigation_errors,
     netcdf,
     products,
     report,
@@ -33,7 +30,6 @@ from lunarnav import (
     storage,
     sweeps,
     tables,
-    tracks,
 )
 from lunarnav import scenario as S
 from lunarnav.constants import DEG, DEG_PER_H, HOUR, KM, OMEGA_MOON
@@ -56,45 +52,8 @@ def _write_scenario(tmp, config, name):
     )
     out = {"cubes": [], "lincov": []}
     for tname in sc.track_names:
-        track = tracks.make_track(sc.track(tname), sc.time_grid())
-        tpath, npath = tmp / f"tracks/{name}/{tname}.nc", tmp / f"noise/{name}/{tname}.nc"
-        netcdf.write_netcdf(
-            products.track_dataset(track, sc.epoch, S.track_params(sc, tname), scenario=name), tpath
-        )
-        h = np.arange(sc.histories)
-        netcdf.write_netcdf(
-            products.noise_dataset(
-                imu.sample_errors(sc.imu, sc.seed, h),
-                imu.seed_material(sc.seed, h),
-                sc.imu,
-                sc.epoch,
-                S.noise_params(sc),
-                name=f"{name}.{tname}",
-            ),
-            npath,
-        )
-        res = batching.propagate_batch(
-            track,
-            sc.imu,
-            sc.seed,
-            h,
-            sc.vertical,
-            storage.store_stride(store, sc.rate_hz),
-            tables.checkpoint_times(track.t),
-            store.variables,
-        )
-        bpath = tmp / f"runs/{name}/{tname}/batch0-{sc.histories}.nc"
-        archive.write_batch(res, bpath, store, sc.epoch, frame=navigation_errors.error_frame(track))
+        track, _ = write_track_files(tmp, sc, name, tname, store=store)
         cpath = tmp / f"cubes/{name}/{tname}.nc"
-        archive.write_cube(
-            [bpath],
-            tmp,
-            netcdf.open_archive(tpath, decode_times=False),
-            netcdf.open_archive(npath, decode_times=False),
-            S.resolved_config(sc, tracks=[tname]),
-            tname,
-            cpath,
-        )
         lc = lincov.covariance(track, sc.imu, vertical=sc.vertical, decimate_s=lincov.COVARIANCE_SPACING_S)
         lpath = tmp / f"lincov/{name}/{tname}.nc"
         netcdf.write_netcdf(
