@@ -66,14 +66,8 @@ scenarios:
     tracks: [circle-south-pole, straight-south-pole]
     epoch: "2026-01-28T10:00:00Z"
     sky: true
-  south-pole-earth-down:     # the same, a fortnight earlier: the Earth below the horizon
-    tracks: [circle-south-pole, straight-south-pole]
-    epoch: "2026-01-14T18:00:00Z"
-    sky: true
-  far-side:                  # (0 N, 180 E): both tracks cross the 180 E meridian; no Earth
-    tracks: [circle-far-side, straight-far-side]
-    epoch: "2026-01-28T10:00:00Z"
-    sky: true
+  # The same sites a fortnight earlier (Earth set) and on the far side are opt-in:
+  # config/extras.yaml (south-pole-earth-down, far-side).
 
   # Chelmins, Welch, Sands, Nguyen 2009 (NASA/TM-2009-215593), the set-up of the aiding case
   # chelmins-2009: the paper's IMU and tracks at 89.5 S for 1 h (their result is at 5 min),
@@ -105,16 +99,6 @@ sweeps:
     grid:
       imu.gyro_bias_deg_per_h: [0.001, 0.01, 0.1, 1]
       imu.accel_bias_mg: [0.006, 0.06, 0.6]
-  # Monte Carlo, 100 histories: a rover that accelerates, cruises and brakes (the
-  # paper's first follow-on study) against constant speed and the paper's half-sine
-  # profile, on the straight track.
-  speed-profiles:
-    base: paper
-    method: montecarlo
-    tracks: [straight]
-    fixed: {histories: 100}
-    grid:
-      speed_profile: [constant, half-sine, trapezoid]
   # LinCov: the paper's IMU, the two grade presets and the real products (datasheet values,
   # lunarnav.core.imu.presets) on the paper's tracks: 6-h error against the IMU.
   imu-products:
@@ -123,8 +107,8 @@ sweeps:
     grid:
       imu: [paper-best-case, navigation-grade, tactical-grade, hg9900, hg1700, stim300, lrv-directional-gyro, consumer-mems]
 
-  # More sweeps (the aided filter against the number of relay satellites and the beacon
-  # mast; LinCov against site latitude) and the Connecting Ridge scenario are opt-in:
+  # More sweeps (speed profiles; the aided filter against the number of relay satellites
+  # and the beacon mast; LinCov against site latitude) and the Connecting Ridge scenario are opt-in:
   # config/extras.yaml (snakemake --cores 2 --configfile config/extras.yaml).
 
 # ---- sky geometry (lunarnav.sky.geometry, lunarnav.study.sky_config) ----
@@ -225,28 +209,7 @@ aiding:
           "Iess et al. growth, 9.7 m at 3 h (5.6 m/sqrt(h))": {links.relay.bias_growth_m_sqrt_h: 5.6}
           "navi.613 UERE 3.86 m as a random constant": {links.relay.bias_model: constant, links.relay.bias_m: 3.86}
           "Gauss-Markov SISE 10 m, tau 1 h": {links.relay.bias_model: gauss-markov, links.relay.bias_m: 10, links.relay.bias_tau_s: 3600}
-    south-pole-earth-down:
-      scenario: south-pole-earth-down
-      geometry: sky
-      # A landing-site prior: 30 m 1-sigma (the ISECG landing requirement of 90 m 3-sigma,
-      # quoted in the ELFO literature, V secondary). The sensitivity table puts beside the
-      # realistic default (message-age SISE, landing-site prior) the optimistic bound of the
-      # earlier default (a 10-m random-constant SISE per satellite, a known start) and the
-      # other published SISE figures.
-      initial_position_sigma_m: 30
-      sensitivity:
-        architecture: imu+constellation
-        at_s: 21600
-        variants:
-          "optimistic bound: 10-m constant SISE per satellite, known start (the earlier default)": {links.relay.bias_model: constant, links.relay.bias_m: 10, initial_position_sigma_m: 0}
-          "10-m constant SISE per satellite, landing-site prior": {links.relay.bias_model: constant, links.relay.bias_m: 10}
-          "known start (0 m), message-age SISE": {initial_position_sigma_m: 0}
-          "Iess et al. growth, 9.7 m at 3 h (5.6 m/sqrt(h))": {links.relay.bias_growth_m_sqrt_h: 5.6}
-          "navi.613 UERE 3.86 m as a random constant": {links.relay.bias_model: constant, links.relay.bias_m: 3.86}
-          "Gauss-Markov SISE 10 m, tau 1 h": {links.relay.bias_model: gauss-markov, links.relay.bias_m: 10, links.relay.bias_tau_s: 3600}
-    far-side:
-      scenario: far-side
-      geometry: sky
+    # south-pole-earth-down and far-side: opt-in with their scenarios (config/extras.yaml).
     # Chelmins et al. 2009 (NASA/TM-2009-215593): two satellites, one surface terminal
     # and an IMU from a 100-m a-priori position; ~1 m after 5 min (V, the abstract: the
     # only part of the TM found, so every other assumption is ours and is named here).

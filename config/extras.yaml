@@ -28,6 +28,16 @@ scenarios:
     histories_per_job: 2
     epoch: "2013-12-20T00:00:00Z"
     imu: stim300
+  # The south pole a fortnight before the Earth-up run (the Earth below the horizon) and the
+  # far side (no Earth ever), with their aiding cases below.
+  south-pole-earth-down:     # the same, a fortnight earlier: the Earth below the horizon
+    tracks: [circle-south-pole, straight-south-pole]
+    epoch: "2026-01-14T18:00:00Z"
+    sky: true
+  far-side:                  # (0 N, 180 E): both tracks cross the 180 E meridian; no Earth
+    tracks: [circle-far-side, straight-far-side]
+    epoch: "2026-01-28T10:00:00Z"
+    sky: true
   # Artemis III candidate region (89.46 S, 137.49 W: NASA Lunar Surface Data Book, table
   # A2.1-1), Earth up (+6.05 deg at this epoch). Its IMU-only results equal the south
   # pole's to three digits.
@@ -37,6 +47,17 @@ scenarios:
     sky: true
 
 sweeps:
+  # Monte Carlo, 100 histories: a rover that accelerates, cruises and brakes (the
+  # paper's first follow-on study) against constant speed and the paper's half-sine
+  # profile, on the straight track.
+  speed-profiles:
+    base: paper
+    method: montecarlo
+    tracks: [straight]
+    fixed: {histories: 100}
+    grid:
+      speed_profile: [constant, half-sine, trapezoid]
+
   # Aided filter (method aiding: the covariance analysis of one architecture of an
   # aiding case; aiding.<key> parameters are the keys of the aiding block,
   # lunarnav.study.aiding_config.parameters()). The Chelmins-2009 set-up at the south pole (1 h):
@@ -89,6 +110,28 @@ aiding:
   # figures; lunarnav.aiding.smoother): about twice the covariance analysis' cost
   smoother: true
   cases:
+    south-pole-earth-down:
+      scenario: south-pole-earth-down
+      geometry: sky
+      # A landing-site prior: 30 m 1-sigma (the ISECG landing requirement of 90 m 3-sigma,
+      # quoted in the ELFO literature, V secondary). The sensitivity table puts beside the
+      # realistic default (message-age SISE, landing-site prior) the optimistic bound of the
+      # earlier default (a 10-m random-constant SISE per satellite, a known start) and the
+      # other published SISE figures.
+      initial_position_sigma_m: 30
+      sensitivity:
+        architecture: imu+constellation
+        at_s: 21600
+        variants:
+          "optimistic bound: 10-m constant SISE per satellite, known start (the earlier default)": {links.relay.bias_model: constant, links.relay.bias_m: 10, initial_position_sigma_m: 0}
+          "10-m constant SISE per satellite, landing-site prior": {links.relay.bias_model: constant, links.relay.bias_m: 10}
+          "known start (0 m), message-age SISE": {initial_position_sigma_m: 0}
+          "Iess et al. growth, 9.7 m at 3 h (5.6 m/sqrt(h))": {links.relay.bias_growth_m_sqrt_h: 5.6}
+          "navi.613 UERE 3.86 m as a random constant": {links.relay.bias_model: constant, links.relay.bias_m: 3.86}
+          "Gauss-Markov SISE 10 m, tau 1 h": {links.relay.bias_model: gauss-markov, links.relay.bias_m: 10, links.relay.bias_tau_s: 3600}
+    far-side:
+      scenario: far-side
+      geometry: sky
     lrv-apollo16:
       scenario: lrv-apollo16
       architectures: [imu+odometry, imu+odometry+nhc, imu+odometry+nhc+sun]

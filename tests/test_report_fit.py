@@ -16,6 +16,7 @@ import pytest
 import yaml
 from conftest import ROOT, make_workdir, snakemake
 from scipy.stats import chi2
+from snakemake.utils import update_config
 
 from lunarnav.core import paper, tracks
 from lunarnav.core.constants import DEG, HOUR, R_MOON
@@ -51,17 +52,22 @@ def _resolved(config, name):
     return S.resolved_config(S.resolve_all(config)[name])
 
 
-def _shipped():
-    """The shipped configuration, checked and with the schema's defaults."""
-    return check_study(yaml.safe_load((ROOT / "config" / "config.yaml").read_text())).config
+def _shipped(extras=False):
+    """The shipped configuration (with ``config/extras.yaml`` merged in as ``--configfile``
+    merges it: Snakemake's own ``update_config``), checked and with the schema's defaults."""
+    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    if extras:
+        update_config(cfg, yaml.safe_load((ROOT / "config" / "extras.yaml").read_text()))
+    return check_study(cfg).config
 
 
 def test_only_the_papers_own_scenario_is_a_reproduction():
     cfg = _shipped()
     assert paper_scope.paper_relation(_resolved(cfg, "paper")) == "reproduction"
     # the paper's IMU on its track shapes elsewhere, or for 1 h: variants, never a reproduction
-    for name in ("south-pole-earth-up", "far-side", "chelmins-2009"):
+    for name in ("south-pole-earth-up", "chelmins-2009"):
         assert paper_scope.paper_relation(_resolved(cfg, name)) == "variant"
+    assert paper_scope.paper_relation(_resolved(_shipped(extras=True), "far-side")) == "variant"
     assert paper_scope.paper_relation(_resolved(USER, "mine")) == "own"
     # a track called "circle" that is not the paper's circle gets no bounds and no figure number
     moved = copy.deepcopy(USER)

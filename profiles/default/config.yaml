@@ -8,3 +8,8 @@ cores: 2
 # and orphaned temporaries are removed when the workflow starts (lunarnav.study.recovery).
 # Recovery is therefore the ordinary command: snakemake --cores 2
 rerun-incomplete: true
+
+# scheduler: greedy. Snakemake's default (ilp) solves an integer program (CBC, a subprocess)
+# each time jobs are to be picked: on this study's ~150 small jobs that costs the main
+# process about a quarter of its CPU time, for nothing two cores could use.
+scheduler: greedy
