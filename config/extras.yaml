@@ -113,6 +113,7 @@ aiding:
     south-pole-earth-down:
       scenario: south-pole-earth-down
       geometry: sky
+      montecarlo: {histories: 100, architectures: [imu+all], tracks: [circle-south-pole]}
       # A landing-site prior: 30 m 1-sigma (the ISECG landing requirement of 90 m 3-sigma,
       # quoted in the ELFO literature, V secondary). The sensitivity table puts beside the
       # realistic default (message-age SISE, landing-site prior) the optimistic bound of the
@@ -132,6 +133,7 @@ aiding:
     far-side:
       scenario: far-side
       geometry: sky
+      montecarlo: {histories: 100, architectures: [imu+all], tracks: [circle-far-side]}
     lrv-apollo16:
       scenario: lrv-apollo16
       architectures: [imu+odometry, imu+odometry+nhc, imu+odometry+nhc+sun]
@@ -140,10 +142,6 @@ aiding:
       architectures: [imu, imu+vo, imu+vo+nhc]
     south-pole-earth-up:
       montecarlo: {histories: 100, architectures: [imu+all], tracks: [circle-south-pole]}
-    south-pole-earth-down:
-      montecarlo: {histories: 100, architectures: [imu+all], tracks: [circle-south-pole]}
-    far-side:
-      montecarlo: {histories: 100, architectures: [imu+all], tracks: [circle-far-side]}
     # Chelmins et al. 2009: 100 histories of the chelmins-2009 cube (1 h). Measured: NEES in
     # its 95 % band for 96.7 % of the epochs, 99.1 % of the errors within +-3 sigma; 8-20 s
     # wall on 2 threads (idle or shared machine).
