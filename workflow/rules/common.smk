@@ -276,7 +276,7 @@ def scenario_sky(wildcards):
 
 
 # ---- the sites comparison (sites.smk, lunarnav.report.sites) ----
-from lunarnav.report import sites as lsites
+from lunarnav.study import site_selection as lsites
 
 SITE_SCENARIOS = [
     name

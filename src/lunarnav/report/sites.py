@@ -25,11 +25,17 @@ import pandas as pd
 
 from lunarnav.core.constants import DEG, DEG_PER_H, HOUR, KM, MILLI_G, OMEGA_MOON, OMEGA_SCHULER
 from lunarnav.core.navigation_errors import FRAME_DESCRIPTIONS
-from lunarnav.core.paper import PAPER_IMU, PAPER_IMU_PRESET
+from lunarnav.core.paper import PAPER_IMU
 from lunarnav.io.layout import SITES_TABLE
 from lunarnav.io.netcdf import elapsed_seconds, open_cube_index, open_product
 from lunarnav.report.table_writer import to_markdown
 from lunarnav.report.tables import cube_statistics, lincov_position_sigma
+from lunarnav.study.site_selection import (
+    REFERENCE_SCENARIO,
+    SITE_TRACK_KINDS,
+    is_latitude_sweep,
+    is_site_scenario,
+)
 
 __all__ = [
     "SITE_TRACK_KINDS",
@@ -47,11 +53,6 @@ __all__ = [
     "sites_report",
 ]
 
-#: Track shapes of the paper (a 15-km circle, a straight out-and-back): a site scenario runs
-#: only these.
-SITE_TRACK_KINDS = ("circle", "straight")
-#: The scenario of the paper's own site (0 N, 0 E) that the others are compared with.
-REFERENCE_SCENARIO = "paper"
 #: Time [h] of the comparison: the paper's run length (the end of the run if shorter).
 COMPARE_TIME_H = 6.0
 #: Columns of the sites table, in order (lengths in km, times in h, angles in deg).
@@ -74,31 +75,6 @@ SITE_COLUMNS = (
 )
 
 _FRAME_SHORT = {"enu": "east/north", "grid": "grid east/grid north"}
-
-
-def is_site_scenario(resolved):
-    """Whether a scenario belongs in the sites comparison.
-
-    Parameters
-    ----------
-    resolved : Mapping
-        :func:`lunarnav.study.scenario.resolved_config`.
-
-    Returns
-    -------
-    bool
-        The paper's IMU preset (``imu_label``) and every track a ``circle`` or
-        ``straight`` (any centre, speed profile or duration).
-    """
-    return resolved["imu_label"] == PAPER_IMU_PRESET and all(
-        t["kind"] in SITE_TRACK_KINDS for t in resolved["tracks"].values()
-    )
-
-
-def is_latitude_sweep(definition):
-    """Whether a sweep (:meth:`lunarnav.study.sweeps.Sweep.definition`) is a LinCov sweep over
-    ``center_lat_deg`` alone (the latitude section's input)."""
-    return definition["method"] == "lincov" and [p for p, _ in definition["grid"]] == ["center_lat_deg"]
 
 
 def _compare_index(times):

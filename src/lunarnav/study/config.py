@@ -140,11 +140,16 @@ def _path(parts):
 
 
 # ------------------------------------------------------------------------------ schema
+#: libyaml's loader where PyYAML was built with it (the same documents, about ten times
+#: faster to parse: the schema is read by every Snakemake start), else the pure-Python one.
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 @lru_cache(maxsize=8)
 def _load(path):
     try:
         with open(path) as fh:
-            return yaml.safe_load(fh)
+            return yaml.load(fh, Loader=_SAFE_LOADER)
     except FileNotFoundError:
         raise ValueError(
             f"lunarnav.study.config: no schema at {path} (run lunarnav from its checkout: "

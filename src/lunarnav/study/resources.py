@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 from lunarnav.core.frames import ENU
 from lunarnav.core.lincov import COVARIANCE_SPACING_S, NAV_NAMES, PARAM_NAMES
-from lunarnav.io.products import ERROR_VARIABLES
+from lunarnav.core.navigation_errors import ERROR_VARIABLES
 from lunarnav.io.storage import BAND_TIMES, FULL_RATE_CHUNK, store_stride
 
 __all__ = [
