@@ -17,9 +17,9 @@ A pure size model of what the workflow writes and holds, from the layout of its 
 Sizes are uncompressed (the files are zlib-compressed: the estimate is an upper bound,
 about 1.3x the real size for the noisy error arrays) plus a measured allowance per file
 for attributes and metadata (:data:`NETCDF_FILE_BYTES`) and figures. Memory per job is
-:data:`BASE_MEMORY` (Python, numpy, numba, netCDF4 loaded) plus
-:data:`PROPAGATE_BYTES` per history and sample of the chunk being propagated
-(:data:`lunarnav.io.storage.FULL_RATE_CHUNK` at most) and the batch's stored errors, three
+:data:`BASE_MEMORY` (Python, numpy, numba, netCDF4 loaded) plus, for a propagation or
+maxima job, the truth track at the full rate and the batch's stored errors (the one-pass
+kernel, :mod:`lunarnav.core._strapdown_kernel`, holds no full-rate error arrays), three
 copies of the index for the cube job, the band samples of a figure. The job count follows
 the workflow's rules: per track ``tracks, noise, lincov,
 cube, figures`` and one ``propagate`` per batch; per scenario ``budget, tables, maxima,
@@ -37,13 +37,12 @@ from dataclasses import dataclass
 from lunarnav.core.frames import ENU
 from lunarnav.core.lincov import COVARIANCE_SPACING_S, NAV_NAMES, PARAM_NAMES
 from lunarnav.core.navigation_errors import ERROR_VARIABLES
-from lunarnav.io.storage import BAND_TIMES, FULL_RATE_CHUNK, store_stride
+from lunarnav.io.storage import BAND_TIMES, store_stride
 
 __all__ = [
     "BASE_MEMORY",
     "ERROR_VALUES",
     "FIGURE_BYTES",
-    "MAXIMA_BLOCK",
     "NETCDF_FILE_BYTES",
     "NOISE_BYTES_PER_HISTORY",
     "PROPAGATE_BYTES",
@@ -94,9 +93,6 @@ BASE_MEMORY = 320e6
 #: pandas, xarray, matplotlib only; ``lunarnav.study.codedeps`` lists their modules). Measured
 #: on the tiny study: 145 MiB (sites_report); 200e6 B = 191 MiB lies within [145, 2 x 145] MiB.
 REPORT_BASE_MEMORY = 200e6
-#: Memory of the strapdown propagation per history and time sample [bytes] (measured:
-#: ~160 B, the state, noise and error arrays; 200 B with margin).
-PROPAGATE_BYTES = 200.0
 #: Bytes of a NetCDF file besides its arrays (CF/ACDD attributes, provenance, the resolved
 #: configuration, HDF5 metadata; measured: 60-70 kB).
 NETCDF_FILE_BYTES = 80e3
@@ -107,8 +103,10 @@ FIGURE_BYTES = 200e3
 SCENARIO_FILE_BYTES = 250e3
 #: Bytes per history of a noise file (30 sampled constants, 5 x 2 spawn-key integers).
 NOISE_BYTES_PER_HISTORY = _F8 * 40
-#: Histories the ``maxima`` rule propagates at once (workflow/scripts/maxima.py).
-MAXIMA_BLOCK = 100
+#: Memory of a full-rate propagation (:func:`lunarnav.core.strapdown.propagate`, a Monte
+#: Carlo sweep point) per history and time sample [bytes] (measured: ~160 B, the navigated
+#: states and the error arrays; 200 B with margin).
+PROPAGATE_BYTES = 200.0
 #: Largest LinCov state (navigation, random constants, both Gauss-Markov triads).
 _N_STATE = len(NAV_NAMES) + len(PARAM_NAMES) + 6
 #: Speed of the strapdown propagation on one thread [history-steps/s] (README,
@@ -175,19 +173,21 @@ def _stored_samples(scenario):
 def propagate_memory(scenario, histories):
     """Peak memory of one ``propagate`` job of ``histories`` histories [bytes].
 
-    :data:`PROPAGATE_BYTES` per history and sample of the chunk propagated at once
-    (:data:`lunarnav.io.storage.FULL_RATE_CHUNK` histories at most) and the batch's stored
-    errors twice (the array and the copy netCDF4 encodes), on top of :data:`BASE_MEMORY`.
+    The truth track at the full rate (:data:`TRACK_VALUES` per sample) and the batch's
+    stored errors twice (the array the kernel writes and the copy netCDF4 encodes), on top
+    of :data:`BASE_MEMORY`: the one-pass kernel keeps each history's state in registers and
+    writes only the stored samples, so no full-rate error array exists, whatever the number
+    of histories.
     """
     n, store = scenario.n_time, scenario.storage
-    chunk = min(histories, FULL_RATE_CHUNK)
     stored = 2 * _F8 * len(store.variables) * len(ENU) * histories * _stored_samples(scenario)
-    return BASE_MEMORY + PROPAGATE_BYTES * chunk * n + stored
+    return BASE_MEMORY + _F8 * TRACK_VALUES * n + stored
 
 
 def maxima_memory(scenario, histories):
-    """Peak memory of the ``maxima`` job: :data:`MAXIMA_BLOCK` histories at the full rate at once."""
-    return BASE_MEMORY + PROPAGATE_BYTES * min(MAXIMA_BLOCK, max(histories, 1)) * scenario.n_time
+    """Peak memory of the ``maxima`` job: the truth track at the full rate (each history's
+    maximum is folded in by the kernel; nothing per sample is kept)."""
+    return BASE_MEMORY + _F8 * TRACK_VALUES * scenario.n_time
 
 
 def cube_memory(scenario):
@@ -283,8 +283,7 @@ def estimate_scenario(scenario, maxima_histories=0, decimate_s=COVARIANCE_SPACIN
         f"LinCov of {n} samples": (lincov_memory(scenario, decimate_s), f"{where}.rate_hz or duration_h"),
     }
     if maxima_histories:
-        m = min(MAXIMA_BLOCK, maxima_histories)
-        jobs[f"maxima, {m} histories x {n} samples at once"] = (
+        jobs[f"maxima of {maxima_histories} histories x {n} samples"] = (
             maxima_memory(scenario, maxima_histories),
             f"{where}.rate_hz or duration_h",
         )
