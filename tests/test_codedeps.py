@@ -65,7 +65,7 @@ def test_the_digest_does_not_depend_on_where_the_checkout_is(tree):
 
 
 def test_editing_the_plots_changes_only_the_figure_jobs(tree):
-    changed = _changed(tree, "report/plots.py")
+    changed = _changed(tree, "report/plots/style.py")  # what every figure shares
     # the jobs that draw a figure: the error figures, Allan deviations, the error budget,
     # the Earth-elevation month, the sky geometry and sky plots, the aiding summary, the sweep summary
     assert {"plot_errors", "allan", "budget", "earth_month", "sky_geometry"} <= changed
@@ -79,6 +79,15 @@ def test_editing_the_plots_changes_only_the_figure_jobs(tree):
         "aiding_summary",
         "sweep_summary",
     }
+
+
+def test_editing_one_figure_family_changes_only_the_jobs_that_draw_it(tree):
+    """A figure family's module is in the digest of the scripts that draw its figures, no other."""
+    # the sky's visibility timeline, its sky plot and sources in view, the Earth's month
+    assert _changed(tree, "report/plots/sky.py") == {"sky_geometry", "sky_plots", "earth_month"}
+    # the paper's figures 3 and 4 (rule figures)
+    assert _changed(tree, "report/plots/errors.py") == {"plot_errors"}
+    assert _changed(tree, "report/plots/sweeps.py") == {"sweep_summary"}
 
 
 def test_editing_the_strapdown_kernel_changes_every_propagation_and_nothing_upstream(tree):

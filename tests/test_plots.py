@@ -1,13 +1,24 @@
 """Figures an analyst can read: wrapped titles, nothing on the data, the right unit, honest
 captions, the sky plot and the sources in view (synthetic inputs with known answers)."""
 
+import matplotlib.pyplot as plt
 import numpy as np
+import pandas as pd
 import pytest
 import xarray as xr
 from matplotlib.transforms import Bbox
 
 from lunarnav.core.constants import DEG, HOUR, KM
-from lunarnav.report import plots
+from lunarnav.report.plots.budget import budget_figure
+from lunarnav.report.plots.errors import LINES, position_error_figure
+from lunarnav.report.plots.sky import (
+    ELEVATION_CMAP,
+    in_view_figure,
+    relay_dop,
+    sky_plot_figure,
+    visibility_figure,
+)
+from lunarnav.report.plots.style import wrap_title
 
 EPOCH = "2026-01-28T10:00:00Z"
 
@@ -43,7 +54,7 @@ def _rendered(fig):
 
 def test_wrapped_title_keeps_every_word_within_the_width():
     label = "tactical-grade with gyro_bias_deg_per_h 0.5 and accel_bias_mg 1.2 " * 3
-    text = plots.wrap_title(f"Position error, loop track\nIMU {label.strip()}", 8.0)
+    text = wrap_title(f"Position error, loop track\nIMU {label.strip()}", 8.0)
     lines = text.split("\n")
     assert lines[0] == "Position error, loop track" and len(lines) >= 3
     assert all(len(line) <= 88 for line in lines)  # 11 characters per inch at 11 pt
@@ -54,7 +65,7 @@ def test_wrapped_title_keeps_every_word_within_the_width():
 def test_position_error_figure_units_legend_and_caption():
     t = np.linspace(0.0, 2 * HOUR, 241)
     cube = _cube(30, t, up_m=6.0, horiz_m=3.0 * KM)
-    fig = plots.position_error_figure(cube, title="t", bounds_km={"east": 4.5, "north": 4.5, "up": 5.0})
+    fig = position_error_figure(cube, title="t", bounds_km={"east": 4.5, "north": 4.5, "up": 5.0})
     renderer = _rendered(fig)
     east, north, up = fig.axes[:3]
     # km where the values reach 1 km, m where every value stays below (the up drop of 6 m)
@@ -65,7 +76,7 @@ def test_position_error_figure_units_legend_and_caption():
     assert east.get_title(loc="right") == f"max |error| = {3.0 * 1.01:.2f} km"
     # the first 20 of 30 are drawn as lines
     history_lines = [ln for ln in up.lines if len(ln.get_xdata()) == t.size and ln.get_linestyle() == "-"]
-    assert len(history_lines) == plots.LINES
+    assert len(history_lines) == LINES
     (legend,) = fig.legends
     caption = legend.get_title().get_text().replace("\n", " ")
     assert "the first 20 of 30 histories (0-19)" in caption
@@ -74,7 +85,33 @@ def test_position_error_figure_units_legend_and_caption():
     box = legend.get_window_extent(renderer)
     for ax in fig.axes[:3]:
         assert not Bbox.intersection(box, ax.get_window_extent(renderer))
-    plots.plt.close(fig)
+    plt.close(fig)
+
+
+def test_budget_caption_of_one_track_stays_within_the_figure():
+    """The caption line below the panels wraps to the figure's width: a one-track budget (the
+    narrowest, 5.4 in) has its full note inside the figure, under no panel; the shares stack
+    to 100 % (60 + 40) in each horizontal bar."""
+    rows = []
+    for axis in ("east", "north", "up"):
+        share = np.nan if axis == "up" else 1.0  # surface mode: no up shares
+        for source, part in (("gyro_bias", 0.6), ("accel_bias", 0.4)):
+            rows.append(
+                dict(track="circle", time_h=1.0, axis=axis, source=source, share=share * part, sigma_m=1.0)
+            )
+        rows.append(dict(track="circle", time_h=1.0, axis=axis, source="TOTAL", share=share, sigma_m=KM))
+    fig = budget_figure(pd.DataFrame(rows), title="budget")
+    renderer = _rendered(fig)
+    (legend,) = fig.legends
+    title = legend.get_title()
+    assert "0*: zero to first order" in title.get_text() and "\n" in title.get_text()
+    box, page = title.get_window_extent(renderer), fig.bbox
+    assert page.x0 <= box.x0 and box.x1 <= page.x1  # no word cut at either side
+    ax = fig.axes[0]
+    assert not Bbox.intersection(legend.get_window_extent(renderer), ax.get_window_extent(renderer))
+    tops = sorted({round(p.get_y() + p.get_height(), 9) for p in ax.patches if p.get_height() > 0})
+    assert tops == [60.0, 100.0]
+    plt.close(fig)
 
 
 def _sky(sources, t, az_deg, el_deg, visible):
@@ -100,7 +137,7 @@ def test_sky_plot_puts_a_source_at_its_azimuth_and_zenith_distance():
     sources = [("relay-1", "relay"), ("earth", "earth")]
     el = np.vstack([np.linspace(10.0, 70.0, t.size), np.full(t.size, -5.0)])  # the Earth stays below
     vis = el > 15.0
-    fig = plots.sky_plot_figure([_sky(sources, t, np.full((2, 1), 30.0), el, vis)], step_s=60.0)
+    fig = sky_plot_figure([_sky(sources, t, np.full((2, 1), 30.0), el, vis)], step_s=60.0)
     ax = fig.axes[0]
     solid = [ln for ln in ax.lines if ln.get_linewidth() == 1.6]
     assert len(solid) == 1  # the Earth never rises: no track
@@ -110,7 +147,7 @@ def test_sky_plot_puts_a_source_at_its_azimuth_and_zenith_distance():
     np.testing.assert_allclose(r[ok], 90.0 - el[0][vis[0]])  # radius = zenith distance
     assert np.all(np.isnan(r[~vis[0]]))  # not drawn solid where not usable
     assert ax.get_theta_offset() == pytest.approx(np.pi / 2) and ax.get_theta_direction() == -1
-    plots.plt.close(fig)
+    plt.close(fig)
 
 
 def test_in_view_counts_the_visible_flags():
@@ -126,14 +163,14 @@ def test_in_view_counts_the_visible_flags():
         dtype=bool,
     )
     el = np.full((4, t.size), 20.0)
-    fig = plots.in_view_figure([_sky(sources, t, np.zeros((4, 1)), el, vis)])
+    fig = in_view_figure([_sky(sources, t, np.zeros((4, 1)), el, vis)])
     top, bottom = fig.axes[:2]
     radio, relays = top.lines[0].get_ydata(), top.lines[1].get_ydata()
     np.testing.assert_array_equal(relays, vis[:2].sum(axis=0))
     np.testing.assert_array_equal(radio, vis[[0, 1, 3]].sum(axis=0))
     # two relays never fix 3-D position + clock
     assert not bottom.lines and "fewer than 4 usable relays" in bottom.texts[0].get_text()
-    plots.plt.close(fig)
+    plt.close(fig)
 
 
 def test_relay_dop_of_a_hand_computed_geometry():
@@ -147,33 +184,33 @@ def test_relay_dop_of_a_hand_computed_geometry():
     vis = np.ones((5, t.size), bool)
     vis[1:4, -1] = False  # at the last time only the zenith relay: no fix
     sky = _sky(sources, t, az, el, vis)
-    d = plots.relay_dop(sky)
+    d = relay_dop(sky)
     expect = {"hdop": 4 / 3, "vdop": 4 / 3, "tdop": 1 / 3, "pdop": 8 / 3, "gdop": 3.0}
     for name, q in expect.items():
         np.testing.assert_allclose(getattr(d, name)[:2], np.sqrt(q), rtol=1e-9)
         assert np.isnan(getattr(d, name)[-1])
     np.testing.assert_array_equal(d.n_in_view, [4, 4, 1])
-    fig = plots.in_view_figure([sky])
+    fig = in_view_figure([sky])
     gdop = next(ln for ln in fig.axes[1].lines if ln.get_label().endswith("GDOP"))
     np.testing.assert_allclose(gdop.get_ydata()[:2], np.sqrt(3.0), rtol=1e-9)
-    plots.plt.close(fig)
+    plt.close(fig)
     # DOP values stored in the sky file are drawn as they are
     stored = sky.assign(gdop=("time", np.array([2.0, 3.0, 4.0])))
-    fig = plots.in_view_figure([stored])
+    fig = in_view_figure([stored])
     (line,) = fig.axes[1].lines
     np.testing.assert_allclose(line.get_ydata(), [2.0, 3.0, 4.0])
-    plots.plt.close(fig)
+    plt.close(fig)
 
 
 def test_visibility_figure_has_its_elevation_colour_bar():
     t = np.linspace(0.0, HOUR, 13)
     sources = [("relay-1", "relay"), ("earth", "earth")]
     el = np.vstack([np.full(t.size, 45.0), np.full(t.size, 10.0)])
-    fig = plots.visibility_figure(_sky(sources, t, np.zeros((2, 1)), el, el > 0))
+    fig = visibility_figure(_sky(sources, t, np.zeros((2, 1)), el, el > 0))
     bar = fig.axes[1]  # the colour bar's axes
     assert bar.get_ylabel() == "mean elevation over the pass [deg]"
     assert bar.get_ylim() == (0.0, 90.0)
     # a pass at 45 deg is coloured by the bar's colour at 45 deg
     bars = fig.axes[0].collections
-    np.testing.assert_allclose(bars[0].get_facecolor()[0], plots.ELEVATION_CMAP(0.5))
-    plots.plt.close(fig)
+    np.testing.assert_allclose(bars[0].get_facecolor()[0], ELEVATION_CMAP(0.5))
+    plt.close(fig)

@@ -8,7 +8,8 @@ import pytest
 
 from lunarnav.core import imu, navigation_errors
 from lunarnav.io import archive, netcdf, products, storage
-from lunarnav.report import plots
+from lunarnav.report.plots.errors import position_error_figure
+from lunarnav.report.plots.style import save_figure
 from lunarnav.study import batching
 from lunarnav.study import scenario as S
 from lunarnav.study.run import cube as run_cube
@@ -230,7 +231,7 @@ def test_figure_panels_and_lincov_envelope(setup, tmp_path):
         position_sigma=(("time", "enu"), sigma)
     )
     envelope = envelope.assign_coords(enu=["east", "north", "up"])
-    fig = plots.position_error_figure(cube, title="t", bounds_km={"east": 4.5}, envelope=envelope)
+    fig = position_error_figure(cube, title="t", bounds_km={"east": 4.5}, envelope=envelope)
     axes = fig.axes
     # every drawn value stays below 1 km here: metres on every panel
     extent = max(float(np.abs(cube["position_error"]).max()), 3 * float(sigma.max()))
@@ -247,7 +248,7 @@ def test_figure_panels_and_lincov_envelope(setup, tmp_path):
     assert [len(ax.lines) for ax in axes] == [n_hist + 2 + 1] * 3
     upper = axes[2].lines[n_hist].get_ydata()
     np.testing.assert_allclose(upper, 3 * sigma[:, 2])  # +3 sigma, m
-    plots.save_figure(fig, tmp_path / "f.png", tmp_path / "f.pdf")
+    save_figure(fig, tmp_path / "f.png", tmp_path / "f.pdf")
     assert (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG" and (tmp_path / "f.pdf").read_bytes()[
         :4
     ] == b"%PDF"

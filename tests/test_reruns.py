@@ -61,7 +61,7 @@ def test_a_second_dry_run_plans_nothing(copy):
 
 
 def test_editing_a_plotting_module_plans_only_figure_and_report_jobs(copy):
-    _edit(copy, "report/plots.py")
+    _edit(copy, "report/plots/style.py")  # what every figure shares
     rules, text = _dry_run(copy)
     assert {"figures", "allan", "budget", "earth_month"} <= rules, text[-3000:]
     # what draws, and what holds the drawn files (the REPORTs link them, the archive copies them)

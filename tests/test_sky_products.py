@@ -8,7 +8,8 @@ import pytest
 from lunarnav.core import tracks
 from lunarnav.core.constants import DEG, KM
 from lunarnav.io import netcdf, products
-from lunarnav.report import plots
+from lunarnav.report.plots.sky import visibility_figure
+from lunarnav.report.plots.style import save_figure
 from lunarnav.sky import geometry as sky
 from lunarnav.sky import orbits as relay
 from lunarnav.study import sky_config as sky_scenario
@@ -69,9 +70,9 @@ def test_sky_file_passes_cf_1_11_and_acdd(sky_file):
 
 def test_visibility_figure(sky_file, tmp_path):
     ds = netcdf.open_product(sky_file[0])
-    fig = plots.visibility_figure(ds, title="t")
+    fig = visibility_figure(ds, title="t")
     assert [t.get_text() for t in fig.axes[0].get_yticklabels()][0] == "earth"
-    plots.save_figure(fig, tmp_path / "v.png")
+    save_figure(fig, tmp_path / "v.png")
     assert (tmp_path / "v.png").read_bytes()[:4] == b"\x89PNG"
 
 

@@ -13,6 +13,7 @@ import math
 import re
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import pytest
@@ -21,7 +22,7 @@ from conftest import make_workdir, planned_outputs, snakemake
 
 from lunarnav.core import lincov, strapdown, tracks
 from lunarnav.io import netcdf
-from lunarnav.report import plots
+from lunarnav.report.plots.sweeps import sweep_summary_figure
 from lunarnav.study import scenario as lscen
 from lunarnav.study import sweep_points as SP
 from lunarnav.study import sweeps as S
@@ -354,13 +355,13 @@ def test_summary_figure_unit_follows_the_errors(final_m, unit):
         }
         for x in (1.0, 2.0)
     ]
-    fig = plots.sweep_summary_figure(rows, ["aiding.links.relay.range_m"], "aiding", title="t " * 80)
+    fig = sweep_summary_figure(rows, ["aiding.links.relay.range_m"], "aiding", title="t " * 80)
     ax = fig.axes[0]
     assert ax.get_ylabel().endswith(f"[{unit}]")
     scale = 1000.0 if unit == "km" else 1.0
     np.testing.assert_allclose(ax.lines[0].get_ydata(), [final_m / scale, 2 * final_m / scale])
     assert "\n" in fig.get_suptitle()  # a long title wraps to the figure's width
-    plots.plt.close(fig)
+    plt.close(fig)
 
 
 def test_a_point_reports_each_track_done_to_its_progress_and_its_results_do_not_change(grades):

@@ -8,7 +8,9 @@ import _helpers
 snakemake = _helpers.prepare(globals(), "aiding_summary")
 
 from lunarnav.io import netcdf
-from lunarnav.report import aiding_tables, plots, table_writer
+from lunarnav.report import aiding_tables, table_writer
+from lunarnav.report.plots.aiding import aiding_figure
+from lunarnav.report.plots.style import save_figure
 
 
 def main(job):
@@ -18,8 +20,8 @@ def main(job):
     df = aiding_tables.aiding_summary_table(ds, p["converge_threshold_m"])
     title = f"Radiometric aiding: case {p['name']}"
     table_writer.write_table(df, job.output.csv, job.output.md, aiding_tables.aiding_markdown(df, title))
-    fig = plots.aiding_figure(ds, title=f"case {p['name']}: horizontal 3-sigma by architecture")
-    plots.save_figure(fig, job.output.png)
+    fig = aiding_figure(ds, title=f"case {p['name']}: horizontal 3-sigma by architecture")
+    save_figure(fig, job.output.png)
     log.info("wrote %s, %s, %s (%d rows)", job.output.csv, job.output.md, job.output.png, len(df))
 
 

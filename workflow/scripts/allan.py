@@ -14,7 +14,8 @@ import _helpers
 snakemake = _helpers.prepare(globals(), "allan")
 
 from lunarnav.core import allan, imu
-from lunarnav.report import plots  # noqa: E402
+from lunarnav.report.plots.allan import allan_figure  # noqa: E402
+from lunarnav.report.plots.style import save_figure  # noqa: E402
 
 
 def main(job):
@@ -28,11 +29,11 @@ def main(job):
         p["imu_label"],
     )
     res = allan.noise_allan(model, int(p["seed"]), float(p["rate_hz"]))
-    fig = plots.allan_figure(
+    fig = allan_figure(
         res,
         title=f"Allan deviation of the sampled IMU noise: {p['imu_label']}, {p['rate_hz']:g} Hz, history 0",
     )
-    plots.save_figure(fig, job.output[0])
+    save_figure(fig, job.output[0])
     log.info("wrote %s", job.output[0])
 
 

@@ -22,7 +22,9 @@ from lunarnav.core import (
     tracks,  # noqa: E402
 )
 from lunarnav.io import netcdf
-from lunarnav.report import plots, table_writer, tables
+from lunarnav.report import table_writer, tables
+from lunarnav.report.plots.budget import budget_figure
+from lunarnav.report.plots.style import save_figure
 from lunarnav.study import scenario as lscen  # noqa: E402
 
 
@@ -56,7 +58,7 @@ def main(job):
         f"Position error budget (LinCov), scenario {p['name']}\n"
         f"IMU {p['imu_label']}, vertical {p['vertical']}"
     )
-    plots.save_figure(plots.budget_figure(df, title=title), job.output.png, job.output.pdf)
+    save_figure(budget_figure(df, title=title), job.output.png, job.output.pdf)
     log.info("wrote %s, %s and %s", job.output.csv, job.output.png, job.output.pdf)
 
 

@@ -14,7 +14,8 @@ import _helpers
 snakemake = _helpers.prepare(globals(), "figures")
 
 from lunarnav.io import netcdf
-from lunarnav.report import plots  # noqa: E402
+from lunarnav.report.plots.errors import figure_title, position_error_figure  # noqa: E402
+from lunarnav.report.plots.style import save_figure  # noqa: E402
 
 
 def main(job):
@@ -24,15 +25,15 @@ def main(job):
     if isinstance(envelope_files, str):
         envelope_files = [envelope_files]
     envelope = netcdf.open_product(envelope_files[0]) if envelope_files else None
-    title = plots.figure_title(
+    title = figure_title(
         job.wildcards.track,
         cube.attrs["imu_label"],
         cube.attrs["vertical_mode"],
         cube.sizes["history"],
         job.params.figure,
     )
-    fig = plots.position_error_figure(cube, title=title, bounds_km=job.params.bounds, envelope=envelope)
-    plots.save_figure(fig, job.output.png, job.output.pdf)
+    fig = position_error_figure(cube, title=title, bounds_km=job.params.bounds, envelope=envelope)
+    save_figure(fig, job.output.png, job.output.pdf)
     log.info(
         "wrote %s and %s%s", job.output.png, job.output.pdf, " (with LinCov envelope)" if envelope else ""
     )

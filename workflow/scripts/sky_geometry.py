@@ -3,7 +3,7 @@
 Azimuth, elevation, range, range rate and visibility of every source of the ``sky:``
 config block along the track (:func:`lunarnav.sky.geometry.sky_geometry`,
 :func:`lunarnav.io.products.sky_dataset`), and one row per source of visibility
-(:func:`lunarnav.report.plots.visibility_figure`).
+(:func:`lunarnav.report.plots.sky.visibility_figure`).
 
 Outside Snakemake, with the rule's own input, output and params (:func:`_helpers.mock_snakemake`)::
 
@@ -21,7 +21,8 @@ from lunarnav.io import (
     netcdf,  # noqa: E402
     products,  # noqa: E402
 )
-from lunarnav.report import plots  # noqa: E402
+from lunarnav.report.plots.sky import visibility_figure  # noqa: E402
+from lunarnav.report.plots.style import save_figure  # noqa: E402
 from lunarnav.sky import geometry as sky  # noqa: E402
 from lunarnav.study import scenario as lscen  # noqa: E402
 from lunarnav.study import sky_config as sky_scenario  # noqa: E402
@@ -50,7 +51,7 @@ def main(job):
     )
     netcdf.write_netcdf(ds, job.output.nc)
     title = f"Visibility along {spec.name}, scenario {job.wildcards.scenario}, from {p['epoch']}"
-    plots.save_figure(plots.visibility_figure(ds, title=title), job.output.png)
+    save_figure(visibility_figure(ds, title=title), job.output.png)
     log.info("wrote %s and %s", job.output.nc, job.output.png)
 
 

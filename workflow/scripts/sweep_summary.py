@@ -3,7 +3,7 @@
 Reads every point file, reduces each track to its peak and final 1- and 3-sigma
 horizontal and up error (and max |error| for the Monte Carlo) with
 :func:`lunarnav.study.sweep_points.sweep_point_stats`, and writes ``summary.nc`` (dims point,
-track), ``summary.csv`` and ``summary.png`` (:func:`lunarnav.report.plots.sweep_summary_figure`).
+track), ``summary.csv`` and ``summary.png`` (:func:`lunarnav.report.plots.sweeps.sweep_summary_figure`).
 
 Outside Snakemake, with the rule's own input, output and params (:func:`_helpers.mock_snakemake`)::
 
@@ -18,7 +18,9 @@ snakemake = _helpers.prepare(globals(), "sweep_summary")
 import pandas as pd  # noqa: E402
 
 from lunarnav.io import netcdf, products
-from lunarnav.report import plots, table_writer
+from lunarnav.report import table_writer
+from lunarnav.report.plots.style import save_figure
+from lunarnav.report.plots.sweeps import sweep_summary_figure
 from lunarnav.study import sweep_points  # noqa: E402
 
 _METHOD = {"lincov": "LinCov", "montecarlo": "Monte Carlo", "aiding": "aided filter"}
@@ -38,8 +40,8 @@ def main(job):
         f"Sweep {sweep['name']}: {_METHOD[sweep['method']]}, base scenario {sweep['base']}, "
         f"{len(paths)} points, {duration:g} h"
     )
-    fig = plots.sweep_summary_figure(rows, grid_params, sweep["method"], title=title)
-    plots.save_figure(fig, job.output.png)
+    fig = sweep_summary_figure(rows, grid_params, sweep["method"], title=title)
+    save_figure(fig, job.output.png)
     log.info(
         "%d points x %d tracks -> %s, %s, %s",
         len(paths),

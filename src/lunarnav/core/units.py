@@ -6,7 +6,7 @@ A configuration key names its unit in its suffix (``gyro_bias_deg_per_h``, ``rad
 :mod:`lunarnav.core.constants`), the unit as written in tables and messages, as typeset on
 figures, and as a CF/UDUNITS ``units`` string for NetCDF. Every module that converts,
 labels or annotates a keyed value uses this table (:mod:`lunarnav.core.imu`,
-:mod:`lunarnav.study.scenario`, :mod:`lunarnav.io.products`, :mod:`lunarnav.report.plots`).
+:mod:`lunarnav.study.scenario`, :mod:`lunarnav.io.products`, :mod:`lunarnav.report.plots.sweeps`).
 
 :func:`engineering_value` is the one SI -> engineering conversion: the shortest
 engineering number that converts back to exactly the same SI float, so resolved

@@ -82,7 +82,7 @@ CHUNK_HISTORIES = 1
 #: Histories a propagation job holds at the full IMU rate at once (lunarnav.study.batching): the
 #: memory bound of writing, whatever histories_per_job is.
 FULL_RATE_CHUNK = 100
-#: Time samples at which a figure draws percentile bands across histories (lunarnav.report.plots):
+#: Time samples at which a figure draws percentile bands across histories (lunarnav.report.plots.errors):
 #: the memory bound of reading, n_hist x 3 x BAND_TIMES values.
 BAND_TIMES = 400
 

@@ -7,7 +7,7 @@ module computes, for one script of ``workflow/scripts``, the transitive closure 
 ``grimp``; the script's own imports by an ``ast`` walk, including the local helper scripts it
 imports, such as ``_helpers``), and one SHA-256 digest of their source. Each rule passes
 that digest as a param (``code=code_digest("propagate.py")``), so editing
-``lunarnav/report/plots.py`` changes the digest of the figure jobs only, and the dry run's
+``lunarnav/report/plots/style.py`` changes the digest of the figure jobs only, and the dry run's
 reason is the short "Params have changed since last execution" instead of a list of files.
 
 What counts as imported: every ``import lunarnav...`` / ``from lunarnav... import ...`` in
