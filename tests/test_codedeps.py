@@ -130,4 +130,5 @@ def test_a_scripts_code_includes_the_helpers_it_imports_and_their_modules():
     modules, scripts = codedeps.script_modules(SCRIPTS / "propagate.py")
     assert helpers in scripts and SCRIPTS / "propagate.py" in scripts
     assert "lunarnav.core.guard" in modules  # imported by _helpers.run
-    assert "lunarnav.core._strapdown_kernel" in modules and "lunarnav.report.plots" not in modules
+    assert "lunarnav.core._strapdown_kernel" in modules
+    assert not [m for m in modules if m.startswith("lunarnav.report")]  # no table, text or figure

@@ -33,7 +33,7 @@ rule sky:
         "../scripts/sky_geometry.py"
 
 
-# The analyst's pictures of a site's sky (lunarnav.report.plots): the sky plot (azimuth/elevation
+# The analyst's pictures of a site's sky (lunarnav.report.plots.sky): the sky plot (azimuth/elevation
 # tracks of every source, one polar panel per track) and the sources in view (and the DOP, where
 # the sky files hold it) against time.
 rule sky_plots:
