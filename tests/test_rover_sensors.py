@@ -180,9 +180,17 @@ def test_rover_case_resolves_and_reports_percent_of_distance():
         100 * row["horizontal_3sigma_final_m"] / d, rel=1e-6
     )
     assert res["imu+odometry+nhc"].position_sigma[-1, 0] < res["imu"].position_sigma[-1, 0]
+    # the Monte Carlo flies rover architectures (tests/test_rover_montecarlo.py), not zaru
     mc = {**case, "montecarlo": {"architectures": ["imu+odometry+nhc"], "tracks": ["circle"]}}
-    with pytest.raises(ValueError, match="does not simulate rover sensors"):
-        acfg.resolve_cases({**base, "aiding": {"cases": {"c": mc}}})
+    acfg.resolve_cases({**base, "aiding": {"cases": {"c": mc}}})
+    zaru = {
+        **case,
+        "architectures": ["imu", "imu+zupt+zaru"],
+        "montecarlo": {"architectures": ["imu+zupt+zaru"], "tracks": ["circle"]},
+    }
+    with pytest.raises(ValueError, match=r"montecarlo.architectures: .*zaru is covariance-only") as exc:
+        acfg.resolve_cases({**base, "aiding": {"cases": {"c": zaru}}})
+    assert "\n" not in str(exc.value)
 
 
 @pytest.mark.slow

@@ -612,6 +612,37 @@ $defs:
           exclusiveMaximum: 1
           default: 0.0
           x-unit: "1"
+        odometer_slip_bursts_per_h:
+          description: >-
+            a number in [0, 3600] (odometer slip bursts per hour of the Monte Carlo's truth,
+            a Poisson process; 0: none) -- off by default (U: no published burst
+            statistics used; lunarnav.aiding.rover)
+          type: number
+          minimum: 0
+          maximum: 3600
+          default: 0.0
+        odometer_slip_burst_s:
+          description: >-
+            a number in (0, 86400] (duration of one slip burst, s) -- 30 s (U)
+          type: number
+          exclusiveMinimum: 0
+          maximum: 86400
+          default: 30.0
+        odometer_slip_fraction:
+          description: >-
+            a number in [0, 10] (extra odometer speed during a burst as a fraction of the true
+            speed: the wheels turn more than the ground goes by) -- 0.2 (U)
+          type: number
+          minimum: 0
+          maximum: 10
+          default: 0.2
+          x-unit: "1"
+        odometer_slip_in_filter:
+          description: >-
+            true or false (the filter's odometer variance gains the bursts' mean square; false:
+            the filter does not know them, a mis-modelled case) -- false
+          type: boolean
+          default: false
     smoother:
       description: >-
         true or false (also the fixed-interval RTS-smoothed covariance of every IMU

@@ -76,6 +76,7 @@ def main(job):
                 increments=increments,
                 n_threads=job.threads,
                 progress=progress.Progress(log, n, f"{a} filter runs"),
+                rover=acfg.architecture_rover(p, a, track),
             )
             log.info("Monte Carlo %s: %d histories in %.1f s", a, n, time.perf_counter() - t1)
     fix3d = trades.relay_fix_3d(track, srcs, links, p["output_interval_s"])

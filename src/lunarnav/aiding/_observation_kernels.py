@@ -1,13 +1,33 @@
 """Compiled measurement functions of the closed-loop filter, one per measurement type (numba).
 
 Each kind ``f`` evaluates a scalar measurement at a state (position ``r``, velocity ``v``
-inertial [m, m/s], attitude ``C`` = ``C_ib``) from the row's source position and velocity
-``rs, vs`` and, with ``hn`` of size 9, writes the Jacobian on ``[dr_i, dv_i, psi_i]``
-at that state (:mod:`lunarnav.aiding.measurements`). :func:`evaluate` dispatches on the
-type code of :data:`lunarnav.aiding.measurements.TYPE_CODES`; the Monte Carlo calls it
-at the true state (the simulated measurement) and at the navigated state (the
-prediction and the EKF Jacobian). Terms on augmented states (clock, biases) enter
-linearly through the row's ``idx, val`` entries and are added by the caller.
+inertial [m, m/s], attitude ``C`` = ``C_ib``) from the row's parameters ``rs, vs`` (3,)
+and, with ``hn`` of size 9, writes the Jacobian on ``[dr_i, dv_i, psi_i]`` at that state
+(:mod:`lunarnav.aiding.measurements`, :mod:`lunarnav.aiding.rover`; error conventions
+``dr = r_nav - r``, ``dv = v_nav - v``, ``C_nav = (I - [psi x]) C``). :func:`evaluate`
+dispatches on the type code of :data:`lunarnav.aiding.measurements.TYPE_CODES`; the Monte
+Carlo calls it at the true state (the simulated measurement) and at the navigated state
+(the prediction and the EKF Jacobian). Terms on augmented states (clock, biases, the
+odometer scale factor) enter linearly through the row's ``idx, val`` entries and are added
+by the caller; :func:`augmented_entries` re-evaluates the state-dependent ones at the
+navigated state.
+
+Row parameters ``rs, vs``:
+
+* radio rows: the source's position and velocity (inertial);
+* body-velocity rows (``odometer_speed``, ``nhc_lateral``, ``nhc_vertical``,
+  ``vo_velocity``): ``rs`` the body axis (unit vector, body frame), the value is the ground
+  velocity ``v - w x r`` along it, ``rs . C^T (v - w x r)`` (``w`` the Moon's rate);
+* ``zupt``: ``rs`` the inertial axis, the value ``rs . (v - w x r)``;
+* ``sun_heading``: ``rs, vs`` the north and up of the local level frame the heading is
+  reckoned in (from the ephemeris: the Sun sensor measures the body's rotation about the
+  vertical relative to the Sun's known direction); the value is the azimuth of the body's
+  forward axis ``b = C e_x``, ``atan2(b . e, b . n)``, ``e = n x u``, clockwise from north
+  [rad]. The caller wraps its innovation to ``(-pi, pi]`` (:func:`wrap`);
+* ``star_attitude``: ``rs`` a star direction in body axes and ``vs`` an inertial unit
+  vector perpendicular to its catalogue direction ``p`` with ``p x vs`` the attitude axis
+  observed: the value ``-(C rs) . vs`` is zero at the true attitude and, to first order,
+  the component of ``psi`` along ``p x vs`` (the attitude error component of the row).
 
 Adding a measurement type: a code in ``TYPE_CODES``, a function here with this
 signature, and a branch in :func:`evaluate` (``docs`` in the aiding API note).
@@ -18,13 +38,33 @@ import math
 from numba import njit
 
 from lunarnav.aiding.measurements import TYPE_CODES
+from lunarnav.core.constants import OMEGA_MOON
 
-__all__ = ["evaluate", "range_value", "range_rate_value"]
+__all__ = [
+    "augmented_entries",
+    "body_velocity_value",
+    "evaluate",
+    "ground_velocity_value",
+    "range_rate_value",
+    "range_value",
+    "star_attitude_value",
+    "state_dependent_entries",
+    "sun_heading_value",
+    "wrap",
+]
 
 _RANGE = TYPE_CODES["range"]
 _RANGE_RATE = TYPE_CODES["range_rate"]
 _PSEUDORANGE = TYPE_CODES["pseudorange"]
 _PSEUDORANGE_RATE = TYPE_CODES["pseudorange_rate"]
+_ODOMETER = TYPE_CODES["odometer_speed"]
+_NHC_LATERAL = TYPE_CODES["nhc_lateral"]
+_NHC_VERTICAL = TYPE_CODES["nhc_vertical"]
+_ZUPT = TYPE_CODES["zupt"]
+_SUN = TYPE_CODES["sun_heading"]
+_STAR = TYPE_CODES["star_attitude"]
+_VO = TYPE_CODES["vo_velocity"]
+_OMEGA = OMEGA_MOON
 
 
 @njit(cache=True, inline="always")
@@ -57,13 +97,125 @@ def range_rate_value(r, v, C, rs, vs, hn):
 
 
 @njit(cache=True, inline="always")
+def body_velocity_value(r, v, C, rs, vs, hn):
+    """Ground velocity along the body axis ``rs``: ``c . q``, ``c = C rs``, ``q = v - w x r`` [m/s].
+
+    Jacobian: ``d/d dr = -c^T [w x]``, ``d/d dv = c``, ``d/d psi = q x c``
+    (``C_nav^T = C^T (I + [psi x])``).
+    """
+    q0, q1, q2 = v[0] + _OMEGA * r[1], v[1] - _OMEGA * r[0], v[2]
+    c0 = C[0, 0] * rs[0] + C[0, 1] * rs[1] + C[0, 2] * rs[2]
+    c1 = C[1, 0] * rs[0] + C[1, 1] * rs[1] + C[1, 2] * rs[2]
+    c2 = C[2, 0] * rs[0] + C[2, 1] * rs[1] + C[2, 2] * rs[2]
+    if hn.shape[0] > 0:
+        hn[0], hn[1], hn[2] = -_OMEGA * c1, _OMEGA * c0, 0.0
+        hn[3], hn[4], hn[5] = c0, c1, c2
+        hn[6] = q1 * c2 - q2 * c1
+        hn[7] = q2 * c0 - q0 * c2
+        hn[8] = q0 * c1 - q1 * c0
+    return c0 * q0 + c1 * q1 + c2 * q2
+
+
+@njit(cache=True, inline="always")
+def ground_velocity_value(r, v, C, rs, vs, hn):
+    """Ground velocity along the inertial axis ``rs``: ``rs . (v - w x r)`` [m/s] (ZUPT)."""
+    if hn.shape[0] > 0:
+        hn[0], hn[1], hn[2] = -_OMEGA * rs[1], _OMEGA * rs[0], 0.0
+        hn[3], hn[4], hn[5] = rs[0], rs[1], rs[2]
+        for a in range(6, 9):
+            hn[a] = 0.0
+    return rs[0] * (v[0] + _OMEGA * r[1]) + rs[1] * (v[1] - _OMEGA * r[0]) + rs[2] * v[2]
+
+
+@njit(cache=True, inline="always")
+def sun_heading_value(r, v, C, rs, vs, hn):
+    """Heading [rad] of the body's forward axis in the level frame of north ``rs``, up ``vs``.
+
+    ``atan2(b . e, b . n)``, ``b = C e_x``, ``e = n x u``; Jacobian on ``psi``:
+    ``(b.n (e x b) - b.e (n x b)) / ((b.e)^2 + (b.n)^2)`` (``u`` for a level body), none on
+    position and velocity.
+    """
+    n0, n1, n2 = rs[0], rs[1], rs[2]
+    u0, u1, u2 = vs[0], vs[1], vs[2]
+    e0, e1, e2 = n1 * u2 - n2 * u1, n2 * u0 - n0 * u2, n0 * u1 - n1 * u0
+    b0, b1, b2 = C[0, 0], C[1, 0], C[2, 0]
+    be = b0 * e0 + b1 * e1 + b2 * e2
+    bn = b0 * n0 + b1 * n1 + b2 * n2
+    if hn.shape[0] > 0:
+        for a in range(6):
+            hn[a] = 0.0
+        s2 = be * be + bn * bn
+        # d(b.x)/d psi = x x b  (db = b x psi)
+        hn[6] = (bn * (e1 * b2 - e2 * b1) - be * (n1 * b2 - n2 * b1)) / s2
+        hn[7] = (bn * (e2 * b0 - e0 * b2) - be * (n2 * b0 - n0 * b2)) / s2
+        hn[8] = (bn * (e0 * b1 - e1 * b0) - be * (n0 * b1 - n1 * b0)) / s2
+    return math.atan2(be, bn)
+
+
+@njit(cache=True, inline="always")
+def star_attitude_value(r, v, C, rs, vs, hn):
+    """``-(C rs) . vs`` [rad]: zero at the true attitude, ``psi . (p x vs)`` to first order."""
+    p0 = C[0, 0] * rs[0] + C[0, 1] * rs[1] + C[0, 2] * rs[2]
+    p1 = C[1, 0] * rs[0] + C[1, 1] * rs[1] + C[1, 2] * rs[2]
+    p2 = C[2, 0] * rs[0] + C[2, 1] * rs[1] + C[2, 2] * rs[2]
+    if hn.shape[0] > 0:
+        for a in range(6):
+            hn[a] = 0.0
+        # C_nav rs = p - psi x p: d value = (psi x p) . vs = psi . (p x vs)
+        hn[6] = p1 * vs[2] - p2 * vs[1]
+        hn[7] = p2 * vs[0] - p0 * vs[2]
+        hn[8] = p0 * vs[1] - p1 * vs[0]
+    return -(p0 * vs[0] + p1 * vs[1] + p2 * vs[2])
+
+
+@njit(cache=True, inline="always")
 def evaluate(ty, r, v, C, rs, vs, hn):
     """The measurement of type code ``ty`` at the state ``(r, v, C)`` (Jacobian into ``hn``).
 
-    Unknown codes return NaN (the caller's schedule holds only registered codes).
+    Unknown codes (and ``zaru``, covariance-only) return NaN (the caller's schedule holds
+    only registered codes).
     """
     if ty == _RANGE or ty == _PSEUDORANGE:
         return range_value(r, v, C, rs, vs, hn)
     if ty == _RANGE_RATE or ty == _PSEUDORANGE_RATE:
         return range_rate_value(r, v, C, rs, vs, hn)
+    if ty == _ODOMETER or ty == _NHC_LATERAL or ty == _NHC_VERTICAL or ty == _VO:
+        return body_velocity_value(r, v, C, rs, vs, hn)
+    if ty == _ZUPT:
+        return ground_velocity_value(r, v, C, rs, vs, hn)
+    if ty == _SUN:
+        return sun_heading_value(r, v, C, rs, vs, hn)
+    if ty == _STAR:
+        return star_attitude_value(r, v, C, rs, vs, hn)
     return math.nan
+
+
+@njit(cache=True, inline="always")
+def state_dependent_entries(ty):
+    """Whether rows of type ``ty`` have augmented entries that depend on the state (odometer)."""
+    return ty == _ODOMETER
+
+
+@njit(cache=True, inline="always")
+def augmented_entries(ty, value, idx, val, est, hn):
+    """Re-evaluate a row's state-dependent Jacobian entries at the navigated state.
+
+    The odometer's scale factor ``s`` multiplies the forward speed, ``h = (1 + s) v_bx``: its
+    entry ``val[0]`` (state ``idx[0]``) becomes ``v_bx`` at the state (``value``, the row's
+    function there) and the navigation part ``hn`` (9,) is scaled by ``1 + s^`` (``est`` the
+    current estimates); at ``s^ = 0`` and the truth these are the covariance analysis' row.
+    Other kinds' entries are constants (1 on clocks and biases) and stay.
+    """
+    if ty == _ODOMETER:
+        val[0] = value
+        f = 1.0 + est[idx[0]]
+        for a in range(hn.shape[0]):
+            hn[a] *= f
+
+
+@njit(cache=True, inline="always")
+def wrap(ty, y):
+    """An innovation of type ``ty``: angles (``sun_heading``) wrapped to ``(-pi, pi]``."""
+    if ty == _SUN:
+        return y - 2.0 * math.pi * math.ceil((y - math.pi) / (2.0 * math.pi))
+    return y

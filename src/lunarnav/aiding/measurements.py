@@ -95,15 +95,38 @@ __all__ = [
 ]
 
 #: Measurement types delivered by each source kind (``range``/``range_rate`` two-way,
-#: ``pseudorange``/``pseudorange_rate`` one-way with the rover clock).
+#: ``pseudorange``/``pseudorange_rate`` one-way with the rover clock) and by each rover sensor.
 MEASUREMENT_KINDS = {
     "earth": ("range", "range_rate"),
     "dsn": ("range", "range_rate"),
     "relay": ("pseudorange", "pseudorange_rate"),
     "beacon": ("range",),
+    # the rover's own sensors (lunarnav.aiding.rover): each a kind of its own, source -1 in a
+    # schedule
+    "odometry": ("odometer_speed",),
+    "nhc": ("nhc_lateral", "nhc_vertical"),
+    "zupt": ("zupt",),
+    "zaru": ("zaru",),
+    "sun": ("sun_heading",),
+    "star": ("star_attitude",),
+    "vo": ("vo_velocity",),
 }
-#: Integer codes of the measurement types (used in schedules and Monte Carlo streams).
-TYPE_CODES = {"range": 0, "range_rate": 1, "pseudorange": 2, "pseudorange_rate": 3}
+#: Integer codes of the measurement types (used in schedules and Monte Carlo streams): the
+#: radio types, then the rover sensors' (:mod:`lunarnav.aiding.rover`).
+TYPE_CODES = {
+    "range": 0,
+    "range_rate": 1,
+    "pseudorange": 2,
+    "pseudorange_rate": 3,
+    "odometer_speed": 10,
+    "nhc_lateral": 11,
+    "nhc_vertical": 12,
+    "zupt": 13,
+    "zaru": 14,
+    "sun_heading": 15,
+    "star_attitude": 16,
+    "vo_velocity": 17,
+}
 
 
 @dataclass(frozen=True)

@@ -25,9 +25,36 @@ Close to a beacon with a large position prior, or with a single beacon whose cro
 error grows to a sizeable fraction of the range, the linearisation breaks down and the
 EKF becomes overconfident -- the beacon's ``min_range`` keeps the near field out.
 
+The rover's own sensors (:mod:`lunarnav.aiding.rover`: odometer, non-holonomic
+constraint, ZUPT, Sun heading, star tracker, visual odometry) fly the same way: their
+measurement functions (body-axis ground velocity, heading, attitude) are evaluated at the
+true attitude of the track (``Truth.C_ib``) for the simulation and at the navigated one for
+the prediction; the Sun heading's innovation is wrapped to ``(-pi, pi]``. ZARU is not
+simulated (its truth is the IMU's own gyro errors): :func:`montecarlo` refuses it.
+
+The odometer's model ``(1 + s) v_bx`` is bilinear in the scale factor and the velocity; the
+EKF linearises it at the navigated state (``h = (1 + s^) v_bx,nav``, entry ``v_bx,nav`` on
+``s``). Where the IMU cannot tell the speed itself (accelerometer noise far above the
+odometer's, the scale factor unobservable) that linearisation biases the estimate: with
+perfect gyros on a 2.8 m/s straight track, 20 min, 200 histories, the along-track error's
+mean is 0.0 sigma at VRW 0.1 m/s/sqrt(h), 0.6 sigma at 0.3 and several sigma at 10 m/s/sqrt(h)
+(its std still the covariance analysis' sigma at 0.1 and 0.3); a two-state (v, s) EKF on the
+same numbers shows the same bias, so it is the EKF's, not the kernel's. The covariance
+analysis (linearised about the truth) does not see it.
+
 Random streams: IMU errors and noise as the IMU-only Monte Carlo (:mod:`lunarnav.core.imu`);
 measurement errors from ``SeedSequence(seed, spawn_key=(history, STREAM_MEASUREMENTS, j))``
-(:func:`measurement_errors`); the initial position from ``j = n_sources + 1``.
+(:func:`measurement_errors`) with ``j`` (:data:`ROVER_STREAM_OFFSET`):
+
+* ``0 .. n_sources - 1``: the radio sources (``(..., j, 1|2)`` their error processes);
+* ``n_sources``: the rover clock;
+* ``n_sources + 1, + 2, + 3``: the initial position, velocity and attitude errors;
+* ``n_sources + 4 + i``: rover sensor ``i`` of :data:`lunarnav.aiding.rover.SENSORS`
+  (odometry 0, nhc 1, zupt 2, zaru 3, sun 4, star 5, vo 6): first the truth of its
+  augmented state (the odometer scale factor, from its prior sigma), then one normal per
+  row in schedule order; ``(..., n_sources + 4, 1)`` the odometer's slip bursts.
+
+Runs without rover sensors draw exactly what they drew before (bit-identical results).
 """
 
 from collections import namedtuple
@@ -40,6 +67,7 @@ from scipy.special import gammaincinv
 
 from lunarnav.aiding import _kalman
 from lunarnav.aiding import _observation_kernels as _obs
+from lunarnav.aiding import rover as _rover
 from lunarnav.aiding.covariance import dynamics
 from lunarnav.aiding.measurements import DEFAULT_CLOCK, clock_process_noise
 from lunarnav.core import _mechanization as _mech
@@ -51,6 +79,7 @@ from lunarnav.core.navigation_errors import C_ni_along
 from lunarnav.core.strapdown import initial_attitude
 
 __all__ = [
+    "ROVER_STREAM_OFFSET",
     "STREAM_MEASUREMENTS",
     "AidedSolution",
     "MeasurementErrors",
@@ -61,7 +90,10 @@ __all__ = [
     "montecarlo",
     "nees_band",
     "observables",
+    "row_parameters",
+    "rover_errors",
     "sample_process",
+    "slip_bursts",
 ]
 
 #: Random stream of the aiding Monte Carlo (spawn key ``(history, STREAM_MEASUREMENTS,
@@ -69,13 +101,17 @@ __all__ = [
 #: source index ``len(sources)`` is the rover clock and ``len(sources) + 1`` the initial
 #: position.
 STREAM_MEASUREMENTS = _imu.OTHER_STREAMS["measurements"]
+#: Rover sensor ``i`` of :data:`lunarnav.aiding.rover.SENSORS` draws from source index
+#: ``n_sources + ROVER_STREAM_OFFSET + i`` (after the clock and the initial errors).
+ROVER_STREAM_OFFSET = 4
 
 #: Arrays of one run the kernel reads (all SI, inertial frame ``i``):
 #: ``r_true, v_true`` (n_time, 3), ``Cni`` (n_time, 3, 3) inertial -> error frame,
-#: ``dec`` (n_dec,) int64 output samples.
-Truth = namedtuple("Truth", "r_true v_true Cni dec")
+#: ``dec`` (n_dec,) int64 output samples, ``C_ib`` (n_time, 3, 3) the true attitude.
+Truth = namedtuple("Truth", "r_true v_true Cni dec C_ib")
 #: Schedule rows: ``step, mtype`` (m,) int64, ``idx`` (m, K) int64, ``val`` (m, K), ``R`` (m,),
-#: ``usable`` (m,) bool, ``r_src, v_src`` (m, 3) source state at each row.
+#: ``usable`` (m,) bool, ``r_src, v_src`` (m, 3) source state at each row (the rover rows'
+#: parameters: :mod:`lunarnav.aiding._observation_kernels`).
 Rows = namedtuple("Rows", "step mtype idx val R usable r_src v_src")
 #: Sensor compensation: ``Mg`` (6, 3, 3), ``Ma`` (9, 3, 3) of :func:`lunarnav.core.lincov.param_matrices`,
 #: ``gm_off`` (2,) int64 first gyro/accel Gauss-Markov state (-1 absent).
@@ -104,6 +140,10 @@ class MonteCarlo:
         Horizontal-position NEES ``e^T P_h^-1 e`` (2 degrees of freedom).
     observables : tuple of Observables or None
         Each history's measurements as they entered the filter (``keep_observables``).
+    attitude_error : (n_hist, n_dec, 3) [rad]
+        Navigated attitude error ``psi`` (``C_nav = (I - [psi x]) C_true``) in the same error
+        frame: east and north tilt, and the heading error (up, positive clockwise seen from
+        above, as :attr:`lunarnav.aiding.covariance.AidedCovariance.attitude_sigma`).
     """
 
     history: np.ndarray
@@ -112,26 +152,31 @@ class MonteCarlo:
     velocity_error: np.ndarray
     nees: np.ndarray
     observables: tuple | None = None
+    attitude_error: np.ndarray | None = None
 
 
 @njit(cache=True, nogil=True)
 def _observe(truth, rows, z_err, z):
     """Simulated measurements: each row's function at the true state plus its error part."""
-    r_true, v_true = truth[0], truth[1]
+    r_true, v_true, C_true = truth[0], truth[1], truth[4]
     step, mtype, r_src, v_src = rows[0], rows[1], rows[6], rows[7]
     no_h = np.empty(0)
     for mi in range(step.shape[0]):
         k = step[mi]
-        z[mi] = _obs.evaluate(mtype[mi], r_true[k], v_true[k], no_h, r_src[mi], v_src[mi], no_h) + z_err[mi]
+        f = _obs.evaluate(mtype[mi], r_true[k], v_true[k], C_true[k], r_src[mi], v_src[mi], no_h)
+        z[mi] = f + z_err[mi]
     return 0
 
 
 @njit(cache=True, nogil=True, fastmath=True)
-def _filter_history(dth, dvm, truth, rows, z, sensor, book, dyn, const, r0, v0, C0, P0, out_r, out_v, out_P):
+def _filter_history(
+    dth, dvm, truth, rows, z, sensor, book, dyn, const, r0, v0, C0, P0, out_r, out_v, out_P, out_a
+):
     """One closed-loop history on IMU increments ``dth, dvm`` (n_steps, 3) [rad, m/s] and
-    measurements ``z`` (m,); outputs the errors ``out_r, out_v`` (n_dec, 3) and the position
-    covariance ``out_P`` (n_dec, 3, 3) at the output samples."""
-    r_true, v_true, Cni, dec = truth
+    measurements ``z`` (m,); outputs the errors ``out_r, out_v`` (n_dec, 3), the position
+    covariance ``out_P`` (n_dec, 3, 3) and the attitude error ``out_a`` (n_dec, 3) at the
+    output samples."""
+    r_true, v_true, Cni, dec, C_true = truth
     m_step, m_type, m_idx, m_val, m_R, m_ok, r_src, v_src = rows
     Mg, Ma, gm_off = sensor
     fb_sign, reset_step, reset_state, reset_sigma = book
@@ -147,6 +192,7 @@ def _filter_history(dth, dvm, truth, rows, z, sensor, book, dyn, const, r0, v0, 
     K = np.empty(d)
     Mh = np.empty(d)
     hn = np.empty(9)
+    vrow = np.empty(m_val.shape[1])
     r = r0.copy()
     v = v0.copy()
     C = C0.copy()
@@ -170,10 +216,16 @@ def _filter_history(dth, dvm, truth, rows, z, sensor, book, dyn, const, r0, v0, 
                     continue
                 # innovation at the navigated state: y = h(nav) + (augmented estimates) - z
                 y = _obs.evaluate(m_type[mi], r, v, C, r_src[mi], v_src[mi], hn)
+                vr = m_val[mi]
+                if _obs.state_dependent_entries(m_type[mi]):
+                    for e in range(vrow.shape[0]):
+                        vrow[e] = vr[e]
+                    _obs.augmented_entries(m_type[mi], y, m_idx[mi], vrow, est, hn)
+                    vr = vrow
                 for e in range(m_idx.shape[1]):
                     j = m_idx[mi, e]
                     if j >= 0:
-                        y += m_val[mi, e] * est[j]
+                        y += vr[e] * est[j]
                 y -= z[mi]
                 hx = 0.0
                 for l in range(_kalman.nav_width(hn)):
@@ -181,9 +233,9 @@ def _filter_history(dth, dvm, truth, rows, z, sensor, book, dyn, const, r0, v0, 
                 for e in range(m_idx.shape[1]):
                     j = m_idx[mi, e]
                     if j >= 0:
-                        hx += m_val[mi, e] * x[j]
-                res = y - hx
-                _kalman.joseph_update(P, hn, m_idx[mi], m_val[mi], m_R[mi], PhT, K, Mh)
+                        hx += vr[e] * x[j]
+                res = _obs.wrap(m_type[mi], y - hx)  # angles: to (-pi, pi]
+                _kalman.joseph_update(P, hn, m_idx[mi], vr, m_R[mi], PhT, K, Mh)
                 for i in range(d):
                     x[i] += K[i] * res
                 mi += 1
@@ -214,6 +266,14 @@ def _filter_history(dth, dvm, truth, rows, z, sensor, book, dyn, const, r0, v0, 
                 out_v[di, a] = Cni[k, a, 0] * f0 + Cni[k, a, 1] * f1 + Cni[k, a, 2] * f2
                 for b in range(3):
                     out_P[di, a, b] = P[a, b]
+            # psi_i = -vee(skew(C_nav C_true^T)) (C_nav C_true^T = I - [psi x])
+            p0, p1, p2 = 0.0, 0.0, 0.0
+            for j in range(3):
+                p0 += 0.5 * (C[1, j] * C_true[k, 2, j] - C[2, j] * C_true[k, 1, j])
+                p1 += 0.5 * (C[2, j] * C_true[k, 0, j] - C[0, j] * C_true[k, 2, j])
+                p2 += 0.5 * (C[0, j] * C_true[k, 1, j] - C[1, j] * C_true[k, 0, j])
+            for a in range(3):
+                out_a[di, a] = Cni[k, a, 0] * p0 + Cni[k, a, 1] * p1 + Cni[k, a, 2] * p2
             di += 1
         if k == n_steps:
             break
@@ -293,13 +353,14 @@ class MeasurementErrors:
         return self.noise + self.source + self.clock
 
 
-def measurement_errors(sched, n_sources, clock, master_seed, history, dt):
+def measurement_errors(sched, n_sources, clock, master_seed, history, dt, rover=None):
     """Error parts of every scheduled measurement of one history: true augmented states + noise.
 
     Source ``j`` draws from ``SeedSequence(seed, spawn_key=(history, STREAM_MEASUREMENTS, j))``:
     one normal for its range bias, then one per measurement in schedule order; the clock
     from ``j = n_sources``: bias and drift, then two per clock epoch (exact two-state
-    discretisation between epochs).
+    discretisation between epochs); the rover sensors from ``j = n_sources + 4 + i``
+    (:func:`rover_errors`).
 
     Parameters
     ----------
@@ -308,10 +369,14 @@ def measurement_errors(sched, n_sources, clock, master_seed, history, dt):
     clock : lunarnav.aiding.measurements.ClockModel
     master_seed, history : int
     dt : float [s]
+    rover : lunarnav.aiding.rover.RoverSensors or None
+        Truth-only options of the rover sensors (the odometer's slip bursts); None: none.
 
     Returns
     -------
     MeasurementErrors
+        For rover rows ``source`` holds the sensor's own systematic error (odometer scale
+        factor times the speed, slip bursts) and ``clock`` is 0.
     """
     m = sched.step.size
     noise = np.zeros(m)
@@ -367,7 +432,68 @@ def measurement_errors(sched, n_sources, clock, master_seed, history, dt):
         pos = np.searchsorted(steps, sched.step[sel])
         is_rate = sched.idx[sel, 0] == cd
         clk_err[sel] = np.where(is_rate, val_d[pos], val_b[pos])
+    rover_errors(sched, n_sources, master_seed, history, dt, rover, noise, src_err)
     return MeasurementErrors(noise, src_err, clk_err)
+
+
+def rover_errors(sched, n_sources, master_seed, history, dt, rover, noise, sensor_err):
+    """The rover sensors' part of :func:`measurement_errors` (in place on rows with source -1).
+
+    Sensor ``i`` of :data:`lunarnav.aiding.rover.SENSORS` draws from source index
+    ``n_sources + ROVER_STREAM_OFFSET + i``: for the odometer first its scale factor
+    ``s ~ N(0, prior sigma^2)`` (a random constant per history), its error ``s v_bx`` on every
+    odometer row (the row's entry ``v_bx`` at the true state), then one standard normal per
+    row of the sensor in schedule order times the row's sigma (white noise of the filter's
+    ``R``). Slip bursts (``rover.slip_bursts``, stream ``(..., n_sources + 4, 1)``): the number
+    of bursts over the run ``~ Poisson(rate T)``, their starts uniform over it; at each
+    odometer row inside ``[start, start + duration)`` of at least one burst the odometer
+    over-reads by ``fraction v_bx``.
+
+    Parameters
+    ----------
+    sched : lunarnav.aiding.schedule.Schedule
+    n_sources, master_seed, history : int
+    dt : float [s]
+    rover : lunarnav.aiding.rover.RoverSensors or None
+    noise, sensor_err : (m,) arrays, written on the rover rows
+    """
+    rows = np.flatnonzero(sched.source < 0)
+    if rows.size == 0:
+        return
+    st = sched.states
+    for i, name in enumerate(_rover.SENSORS):
+        codes = [c for c, s_ in _rover.SENSOR_OF_CODE.items() if s_ == name]
+        sel = rows[np.isin(sched.mtype[rows], codes)]
+        if sel.size == 0:
+            continue
+        j = n_sources + ROVER_STREAM_OFFSET + i
+        gen = _generator(master_seed, history, j)
+        if name == "odometry":
+            isf = st.index("odometer_scale_factor")
+            s_true = st.prior_sigma[isf] * gen.standard_normal()
+            col = sched.idx[sel] == isf
+            speed = np.where(col, sched.val[sel], 0.0).sum(axis=1)
+            sensor_err[sel] += s_true * speed
+            if rover is not None and rover.slip_bursts:
+                sensor_err[sel] += slip_bursts(
+                    rover, sched.step[sel] * dt, sched.step[-1] * dt, _generator(master_seed, history, j, 1)
+                ) * (rover.odometer_slip_fraction * speed)
+        noise[sel] = sched.sigma[sel] * gen.standard_normal(sel.size)
+
+
+def slip_bursts(rover, t, duration, gen):
+    """Whether an odometer slip burst is active at times ``t`` (n,) [s]: float 0/1 (n,).
+
+    ``N ~ Poisson(rate duration)`` bursts, starts uniform on ``[0, duration)``, each lasting
+    ``rover.odometer_slip_duration`` (:mod:`lunarnav.aiding.rover`).
+    """
+    n = gen.poisson(rover.odometer_slip_rate * duration)
+    starts = gen.uniform(0.0, duration, n)
+    t = np.asarray(t, float)
+    on = np.zeros(t.size, bool)
+    for a in starts:
+        on |= (t >= a) & (t < a + rover.odometer_slip_duration)
+    return on.astype(float)
 
 
 def _generator(master_seed, history, source, process=None):
@@ -432,11 +558,40 @@ def sample_process(state, steps, gen):
     return out[inv]
 
 
-def _source_rows(sched, sources):
-    """Source position and velocity at each row (m, 3) [m, m/s]."""
-    si = np.clip(sched.source, 0, max(len(sources) - 1, 0))
-    r_src = np.array([sources[j].r_i[k] for j, k in zip(si, sched.step)]).reshape(-1, 3)
-    v_src = np.array([sources[j].v_i[k] for j, k in zip(si, sched.step)]).reshape(-1, 3)
+def row_parameters(sched, sources, track):
+    """The measurement functions' row parameters ``rs, vs`` (m, 3) each.
+
+    Radio rows: the source's position and velocity [m, m/s]; rover rows: their axes and
+    reference directions (:mod:`lunarnav.aiding._observation_kernels`), from the row's
+    ``axis`` and the true attitude and local level of its step.
+    """
+    m = sched.step.size
+    r_src, v_src = np.zeros((m, 3)), np.zeros((m, 3))
+    radio = np.flatnonzero(sched.source >= 0)
+    for i in radio:
+        j, k = sched.source[i], sched.step[i]
+        r_src[i], v_src[i] = sources[j].r_i[k], sources[j].v_i[k]
+    rover = np.flatnonzero(sched.source < 0)
+    if rover.size:
+        codes = _rover.TYPE_CODES
+        eye = np.eye(3)
+        k, ty, ax = sched.step[rover], sched.mtype[rover], sched.axis[rover]
+        axis_types = [
+            codes[t] for t in ("odometer_speed", "nhc_lateral", "nhc_vertical", "vo_velocity", "zupt")
+        ]
+        on = np.isin(ty, axis_types)
+        r_src[rover[on]] = eye[ax[on]]
+        sun = ty == codes["sun_heading"]
+        if sun.any():
+            C_ni = track.C_nb[k[sun]] @ np.swapaxes(track.C_ib[k[sun]], -1, -2)  # rows e, n, u
+            r_src[rover[sun]] = C_ni[:, 1, :]
+            v_src[rover[sun]] = C_ni[:, 2, :]
+        star = ty == codes["star_attitude"]
+        if star.any():
+            a = ax[star]
+            p, q = eye[(a + 1) % 3], eye[(a + 2) % 3]  # p x q = e_a
+            r_src[rover[star]] = np.einsum("nji,nj->ni", track.C_ib[k[star]], p)  # C_true^T p
+            v_src[rover[star]] = q
     return np.ascontiguousarray(r_src), np.ascontiguousarray(v_src)
 
 
@@ -523,7 +678,7 @@ def _prepare(cov, track, model, sources, vertical):
     Mg, Ma = _lincov.param_matrices()
     dec = np.searchsorted(track.t, cov.t_cov).astype(np.int64)
     sources = list(sources)
-    r_src, v_src = _source_rows(sched, sources)
+    r_src, v_src = row_parameters(sched, sources, track)
     return _Run(
         sched,
         Truth(
@@ -531,6 +686,7 @@ def _prepare(cov, track, model, sources, vertical):
             np.ascontiguousarray(track.v_i),
             np.ascontiguousarray(C_ni_along(track)),
             dec,
+            np.ascontiguousarray(track.C_ib),
         ),
         Rows(sched.step, sched.mtype, sched.idx, sched.val, sched.R, sched.usable, r_src, v_src),
         Sensor(np.ascontiguousarray(Mg), np.ascontiguousarray(Ma), st.gm_offsets),
@@ -546,9 +702,11 @@ def _prepare(cov, track, model, sources, vertical):
     )
 
 
-def _observables(run, clock, master_seed, history):
+def _observables(run, clock, master_seed, history, rover=None):
     sched = run.sched
-    err = measurement_errors(sched, len(run.source_names), clock, master_seed, history, float(run.dyn.dt))
+    err = measurement_errors(
+        sched, len(run.source_names), clock, master_seed, history, float(run.dyn.dt), rover=rover
+    )
     z = np.empty(sched.step.size)
     _observe(run.truth, run.rows, err.total, z)
     n_src = len(run.source_names)
@@ -579,12 +737,12 @@ def _observables(run, clock, master_seed, history):
     )
 
 
-def observables(cov, track, model, sources, master_seed, history, clock=None, vertical="surface"):
+def observables(cov, track, model, sources, master_seed, history, clock=None, vertical="surface", rover=None):
     """The simulated measurements of one history, exactly as :func:`montecarlo` feeds its filter.
 
     Parameters
     ----------
-    cov, track, model, sources, clock, vertical : as for :func:`montecarlo`
+    cov, track, model, sources, clock, vertical, rover : as for :func:`montecarlo`
     master_seed, history : int
 
     Returns
@@ -592,7 +750,8 @@ def observables(cov, track, model, sources, master_seed, history, clock=None, ve
     Observables
     """
     clock = DEFAULT_CLOCK if clock is None else clock
-    return _observables(_prepare(cov, track, model, sources, vertical), clock, master_seed, history)
+    run = _prepare(cov, track, model, sources, vertical)
+    return _observables(run, clock, master_seed, history, rover)
 
 
 @dataclass(frozen=True)
@@ -606,12 +765,15 @@ class AidedSolution:
         Navigated minus true position and Moon-relative velocity, error frame.
     position_covariance : (n_dec, 3, 3) [m^2]
         The filter's covariance of the inertial position error ``dr_i``.
+    attitude_error : (n_dec, 3) [rad]
+        Navigated attitude error ``psi``, error frame (:attr:`MonteCarlo.attitude_error`).
     """
 
     t: np.ndarray
     position_error: np.ndarray
     velocity_error: np.ndarray
     position_covariance: np.ndarray
+    attitude_error: np.ndarray | None = None
 
 
 def _apply_attitude_error(C0, psi):
@@ -621,7 +783,7 @@ def _apply_attitude_error(C0, psi):
     return rotvec_to_dcm(-np.asarray(psi, float)) @ C0
 
 
-def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P):
+def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P, out_a):
     _filter_history(
         np.ascontiguousarray(dth, dtype=float),
         np.ascontiguousarray(dvm, dtype=float),
@@ -639,6 +801,7 @@ def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P):
         out_r,
         out_v,
         out_P,
+        out_a,
     )
 
 
@@ -672,11 +835,12 @@ def filter_history(cov, track, model, sources, dtheta, dv, obs, initial_attitude
         )
     n = run.truth.dec.size
     out_r, out_v, out_P = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3, 3))
+    out_a = np.zeros((n, 3))
     C0 = _apply_attitude_error(initial_attitude, obs.initial_attitude_error)
     _run_history(
-        run, dtheta, dv, obs.value, obs.initial_position, obs.initial_velocity, C0, out_r, out_v, out_P
+        run, dtheta, dv, obs.value, obs.initial_position, obs.initial_velocity, C0, out_r, out_v, out_P, out_a
     )
-    return AidedSolution(cov.t_cov, out_r, out_v, out_P)
+    return AidedSolution(cov.t_cov, out_r, out_v, out_P, out_a)
 
 
 def montecarlo(
@@ -694,6 +858,7 @@ def montecarlo(
     block=1,
     keep_observables=False,
     progress=None,
+    rover=None,
 ):
     """Closed-loop filter runs on IMU histories (Monte Carlo check of the covariance analysis).
 
@@ -721,6 +886,9 @@ def montecarlo(
     progress : object with an ``add(n)`` method, or None
         Called as ``progress.add(1)`` after each history's filter run, from the worker
         threads (so it must be thread-safe), e.g. :class:`lunarnav.study.progress.Progress`.
+    rover : lunarnav.aiding.rover.RoverSensors or None
+        The rover sensors' truth-only options (odometer slip bursts); the sensors that fly
+        and their noise are those of ``cov.schedule``. None: no slip bursts.
 
     Returns
     -------
@@ -729,17 +897,23 @@ def montecarlo(
     model = _imu.resolve_imu(model)
     clock = DEFAULT_CLOCK if clock is None else clock
     histories = np.atleast_1d(np.asarray(histories, np.int64))
+    if np.any(cov.schedule.mtype == _rover.TYPE_CODES["zaru"]):
+        raise ValueError(
+            "aiding Monte Carlo: zaru is not simulated (its truth is the IMU's own gyro errors); "
+            "fly it in the covariance analysis only"
+        )
     run = _prepare(cov, track, model, sources, vertical)
     dec = run.truth.dec
     n_hist = histories.size
     out_r = np.zeros((n_hist, dec.size, 3))
     out_v = np.zeros((n_hist, dec.size, 3))
     out_P = np.zeros((n_hist, dec.size, 3, 3))
+    out_a = np.zeros((n_hist, dec.size, 3))
     kept = [None] * n_hist
     inc = increments or (lambda h: _sample_increments(track, model, master_seed, h))
 
     def one(i, dth, dvm, C0):
-        obs = _observables(run, clock, master_seed, histories[i])
+        obs = _observables(run, clock, master_seed, histories[i], rover)
         C0 = _apply_attitude_error(C0, obs.initial_attitude_error)
         _run_history(
             run,
@@ -752,6 +926,7 @@ def montecarlo(
             out_r[i],
             out_v[i],
             out_P[i],
+            out_a[i],
         )
         if keep_observables:
             kept[i] = obs
@@ -780,7 +955,9 @@ def montecarlo(
         )
         inv = inv / np.where(ok, det, np.nan)[..., None, None]
         nees = np.einsum("hni,hnij,hnj->hn", e, inv, e)
-    return MonteCarlo(histories, cov.t_cov, out_r, out_v, nees, tuple(kept) if keep_observables else None)
+    return MonteCarlo(
+        histories, cov.t_cov, out_r, out_v, nees, tuple(kept) if keep_observables else None, out_a
+    )
 
 
 def nees_band(n_hist, dof=2, level=0.95):

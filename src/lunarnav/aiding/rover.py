@@ -16,7 +16,17 @@ U = not verified, a placeholder):
     augmented random constant, ``odometer_scale_factor``; its row entry is ``v_bx``), noise
     0.05 m/s (V: the wheel-speed sensor of a NAVIGATION journal rover paper, rover-anchors
     sec. 2), scale factor 1 % (U: wheel-only dead reckoning of MER is quoted at ~10 % of
-    distance, with slip; 1 % is a calibrated wheel on firm ground). No slip bursts here.
+    distance, with slip; 1 % is a calibrated wheel on firm ground). Optional slip bursts
+    (``odometer_slip_rate`` > 0, off by default): bursts start as a Poisson process of that
+    rate, last ``odometer_slip_duration`` each, and while one (or more) is active the odometer
+    over-reads by ``odometer_slip_fraction`` x the true speed (the wheels turn more than the
+    ground goes by). They are part of the Monte Carlo's *truth* only
+    (:func:`lunarnav.aiding.montecarlo.measurement_errors`): the covariance analysis and the
+    filter assume white noise, a mis-modelled case, unless ``odometer_slip_in_filter``
+    inflates the odometer variance by the bursts' mean square at a random time,
+    ``(f v_bx)^2 (1 - exp(-rate duration))`` -- a white stand-in for a correlated, one-sided
+    error (its mean is not estimated), so still optimistic over long bursts (U: modelling
+    choices, no published burst statistics used).
 ``nhc``
     non-holonomic constraint: lateral and vertical body velocity zero while driving,
     0.05 m/s (V: WVU ``corenav``, Kilic et al., nonHolonomic.m, R = 0.05 as coded; whether
@@ -48,7 +58,10 @@ U = not verified, a placeholder):
     to ``p sqrt(d L)`` for baselines of length ``L``, below the ``p d`` a systematic VO
     scale error would give: an optimistic model, said so (U).
 
-The Monte Carlo does not simulate these sensors yet (covariance analysis only).
+The closed-loop Monte Carlo (:mod:`lunarnav.aiding.montecarlo`) flies every sensor but
+``zaru`` from the same measurement functions (:mod:`lunarnav.aiding._observation_kernels`);
+ZARU observes the gyro's own errors, whose truth lives in the IMU's increments, and is
+covariance-only.
 """
 
 from __future__ import annotations
@@ -59,24 +72,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from lunarnav.aiding import states as _states
+from lunarnav.aiding.measurements import MEASUREMENT_KINDS as _KINDS
+from lunarnav.aiding.measurements import TYPE_CODES as _TYPES
 from lunarnav.core.constants import DEG, OMEGA_MOON
 
-__all__ = ["SENSORS", "TYPE_CODES", "RoverSensors", "rover_rows"]
+__all__ = ["SENSORS", "SENSOR_OF_CODE", "TYPE_CODES", "RoverSensors", "rover_rows"]
 
 #: The rover sensors, in the order of their rows.
 SENSORS = ("odometry", "nhc", "zupt", "zaru", "sun", "star", "vo")
-#: Type codes of the rover rows (after the radio ones of
-#: :data:`lunarnav.aiding.measurements.TYPE_CODES`).
-TYPE_CODES = {
-    "odometer_speed": 10,
-    "nhc_lateral": 11,
-    "nhc_vertical": 12,
-    "zupt": 13,
-    "zaru": 14,
-    "sun_heading": 15,
-    "star_attitude": 16,
-    "vo_velocity": 17,
-}
+#: Type codes of the rover rows: those of the ONE registry,
+#: :data:`lunarnav.aiding.measurements.TYPE_CODES`, of the types each sensor delivers
+#: (:data:`lunarnav.aiding.measurements.MEASUREMENT_KINDS`).
+TYPE_CODES = {ty: _TYPES[ty] for s in SENSORS for ty in _KINDS[s]}
+#: The sensor each rover type code belongs to (its Monte Carlo stream, :mod:`lunarnav.aiding.montecarlo`).
+SENSOR_OF_CODE = {_TYPES[ty]: s for s in SENSORS for ty in _KINDS[s]}
 #: Speed below which the rover counts as stopped [m/s] (tracks park exactly: 0).
 _AT_REST = 1e-6
 
@@ -107,6 +116,13 @@ class RoverSensors:
     vo_fraction : float [-]
     vo_interval : float [s]
     vo_dropout : float [-], in [0, 1)
+    odometer_slip_rate : float [1/s]
+        Slip bursts per second (0: none; module docstring).
+    odometer_slip_duration : float [s]
+    odometer_slip_fraction : float [-]
+        Extra odometer speed error during a burst, as a fraction of the true speed.
+    odometer_slip_in_filter : bool
+        The filter's odometer variance gains the bursts' mean square (else it does not know them).
     """
 
     sensors: tuple = ()
@@ -129,6 +145,10 @@ class RoverSensors:
     vo_fraction: float = 0.01
     vo_interval: float = 10.0
     vo_dropout: float = 0.0
+    odometer_slip_rate: float = 0.0
+    odometer_slip_duration: float = 30.0
+    odometer_slip_fraction: float = 0.2
+    odometer_slip_in_filter: bool = False
 
     def __post_init__(self):
         bad = [s for s in self.sensors if s not in SENSORS]
@@ -136,6 +156,27 @@ class RoverSensors:
             raise ValueError(f"rover sensors: unknown {bad[0]!r}; allowed: {', '.join(SENSORS)}")
         if not 0.0 <= self.vo_dropout < 1.0:
             raise ValueError(f"rover vo_dropout: must be in [0, 1), got {self.vo_dropout!r}")
+        for key in ("odometer_slip_rate", "odometer_slip_duration", "odometer_slip_fraction"):
+            v = getattr(self, key)
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"rover {key}: must be a finite number >= 0, got {v!r}")
+
+    @property
+    def slip_bursts(self):
+        """Whether the odometer's truth has slip bursts."""
+        return (
+            "odometry" in self.sensors
+            and self.odometer_slip_rate > 0
+            and self.odometer_slip_duration > 0
+            and self.odometer_slip_fraction > 0
+        )
+
+    @property
+    def slip_active_fraction(self):
+        """Share of the time at least one slip burst is active, ``1 - exp(-rate duration)``."""
+        if not self.slip_bursts:
+            return 0.0
+        return -math.expm1(-self.odometer_slip_rate * self.odometer_slip_duration)
 
 
 def augmented_states(sensors):
@@ -155,7 +196,7 @@ def _every(interval, dt, name):
 
 
 def rover_rows(track, model, layout_names, sensors, K):
-    """Rows ``(step, source, mtype, h_nav, idx, val, sigma)`` of the rover sensors.
+    """Rows ``(step, source, mtype, h_nav, idx, val, sigma, axis)`` of the rover sensors.
 
     Parameters
     ----------
@@ -170,7 +211,8 @@ def rover_rows(track, model, layout_names, sensors, K):
     Returns
     -------
     list of tuples of arrays, as :func:`lunarnav.aiding.schedule.schedule` concatenates them
-    (source -1: no radio source).
+    (source -1: no radio source; ``axis`` the body axis of a body-velocity row, the inertial
+    axis of a ZUPT, ZARU or star-tracker row, 0 otherwise).
     """
     dt = float(track.dt)
     n = track.t.size
@@ -182,7 +224,7 @@ def rover_rows(track, model, layout_names, sensors, K):
     at_rest = track.speed <= _AT_REST
     rows = []
 
-    def add(k, ty, hn, idx, val, sig):
+    def add(k, ty, hn, idx, val, sig, axis=0):
         rows.append(
             (
                 k,
@@ -192,6 +234,7 @@ def rover_rows(track, model, layout_names, sensors, K):
                 idx,
                 val,
                 np.broadcast_to(sig, k.size).copy(),
+                np.full(k.size, axis, np.int64),
             )
         )
 
@@ -212,12 +255,16 @@ def rover_rows(track, model, layout_names, sensors, K):
         val = np.zeros((k.size, K))
         idx[:, 0] = names.index("odometer_scale_factor")
         val[:, 0] = np.einsum("nj,nj->n", C_bi[k, 0, :], v_rel[k])  # v_bx
-        add(k, "odometer_speed", body_velocity_rows(k, 0), idx, val, sensors.odometer_sigma)
+        sig = sensors.odometer_sigma
+        if sensors.odometer_slip_in_filter and sensors.slip_bursts:
+            burst = sensors.odometer_slip_fraction * val[:, 0]
+            sig = np.sqrt(sig**2 + burst**2 * sensors.slip_active_fraction)
+        add(k, "odometer_speed", body_velocity_rows(k, 0), idx, val, sig)
     if "nhc" in s:
         k = np.arange(0, n, _every(sensors.nhc_interval, dt, "nhc"))
         k = k[~at_rest[k]]
         for axis, ty in ((1, "nhc_lateral"), (2, "nhc_vertical")):
-            add(k, ty, body_velocity_rows(k, axis), *_no_extra(k.size, K), sensors.nhc_sigma)
+            add(k, ty, body_velocity_rows(k, axis), *_no_extra(k.size, K), sensors.nhc_sigma, axis)
     if "zupt" in s:
         k = np.arange(0, n, _every(sensors.zupt_interval, dt, "zupt"))
         k = k[at_rest[k]]
@@ -225,7 +272,7 @@ def rover_rows(track, model, layout_names, sensors, K):
             hn = np.zeros((k.size, 9))
             hn[:, 0:3] = -W[axis]
             hn[:, 3 + axis] = 1.0
-            add(k, "zupt", hn, *_no_extra(k.size, K), sensors.zupt_sigma)
+            add(k, "zupt", hn, *_no_extra(k.size, K), sensors.zupt_sigma, axis)
     if "zaru" in s:
         k = np.arange(0, n, _every(sensors.zupt_interval, dt, "zaru"))
         k = k[at_rest[k]]
@@ -240,7 +287,7 @@ def rover_rows(track, model, layout_names, sensors, K):
                 idx[:, 1], val[:, 1] = names.index(f"gyro_gm_{a}"), 1.0
             idx[:, 2], val[:, 2] = names.index(f"gyro_scale_factor_{a}"), w_b[:, axis]
             sig = math.sqrt(sensors.zaru_sigma[axis] ** 2 + model.gyro_arw**2 / dt)
-            add(k, "zaru", hn, idx, val, sig)
+            add(k, "zaru", hn, idx, val, sig, axis)
     if "sun" in s and sensors.sun_elevation is not None:
         el = np.asarray(sensors.sun_elevation, float)
         if el.shape != (n,):
@@ -259,7 +306,7 @@ def rover_rows(track, model, layout_names, sensors, K):
         for axis in range(3):
             hn = np.zeros((k.size, 9))
             hn[:, 6 + axis] = 1.0
-            add(k, "star_attitude", hn, *_no_extra(k.size, K), sensors.star_sigma)
+            add(k, "star_attitude", hn, *_no_extra(k.size, K), sensors.star_sigma, axis)
     if "vo" in s:
         k = np.arange(0, n, _every(sensors.vo_interval, dt, "vo"))
         k = k[~at_rest[k]]
@@ -270,7 +317,7 @@ def rover_rows(track, model, layout_names, sensors, K):
             k = k[keep]
         sig = np.maximum(sensors.vo_fraction * track.speed[k], 1e-3)
         for axis in range(3):
-            add(k, "vo_velocity", body_velocity_rows(k, axis), *_no_extra(k.size, K), sig)
+            add(k, "vo_velocity", body_velocity_rows(k, axis), *_no_extra(k.size, K), sig, axis)
     return rows
 
 

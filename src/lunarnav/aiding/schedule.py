@@ -63,6 +63,11 @@ class Schedule:
         Noise 1-sigma (``sqrt(R)``).
     usable : (m,) bool
         The filter processes the row (all True today: unusable epochs are not scheduled).
+    axis : (m,) int64
+        Rover rows (:func:`lunarnav.aiding.rover.rover_rows`): the body axis of a
+        body-velocity row (odometer, nhc, vo), the inertial axis of a ZUPT, ZARU or
+        star-tracker row (0 for the Sun heading); -1 on radio rows. The Monte Carlo's
+        measurement functions read it (:mod:`lunarnav.aiding.montecarlo`).
     """
 
     states: _states.StateLayout
@@ -75,6 +80,7 @@ class Schedule:
     R: np.ndarray
     sigma: np.ndarray
     usable: np.ndarray
+    axis: np.ndarray = None
 
     @property
     def n_state(self):
@@ -241,17 +247,26 @@ def schedule(track, model, sources, links, clock=None, use_clock=True, rover=Non
                     if state >= 0:
                         idx[:, 1 + q], val[:, 1 + q] = state, 1.0
             rows.append(
-                (k, np.full(k.size, si), np.full(k.size, TYPE_CODES[ty]), hn, idx, val, np.full(k.size, sig))
+                (
+                    k,
+                    np.full(k.size, si),
+                    np.full(k.size, TYPE_CODES[ty]),
+                    hn,
+                    idx,
+                    val,
+                    np.full(k.size, sig),
+                    np.full(k.size, -1, np.int64),
+                )
             )
     if rover is not None and rover.sensors:
         aug += _rover.augmented_states(rover)
         rows += _rover.rover_rows(track, model, _states.layout(model, dt, aug).names, rover, K_EXTRA)
     if rows:
-        cat = [np.concatenate([r[j] for r in rows]) for j in range(7)]
+        cat = [np.concatenate([r[j] for r in rows]) for j in range(8)]
         order = np.lexsort((cat[2], cat[1], cat[0]))
-        step, src, mtype, hn, idx, val, sig = (c[order] for c in cat)
+        step, src, mtype, hn, idx, val, sig, axis = (c[order] for c in cat)
     else:
-        step = src = mtype = np.zeros(0, np.int64)
+        step = src = mtype = axis = np.zeros(0, np.int64)
         hn, idx, val, sig = (
             np.zeros((0, 9)),
             np.zeros((0, K_EXTRA), np.int64),
@@ -269,4 +284,5 @@ def schedule(track, model, sources, links, clock=None, use_clock=True, rover=Non
         sig**2,
         sig,
         np.ones(step.size, bool),
+        axis.astype(np.int64),
     )

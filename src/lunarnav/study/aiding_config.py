@@ -178,15 +178,12 @@ def _check(c, where, scen):
         _ranged(f"{where}.earth.{k}", c["earth"][k], "earth", k)
     mc = c["montecarlo"]
     _integer(f"{where}.montecarlo.histories", mc["histories"], "montecarlo", "histories")
-    mc_ok = [
-        x for x in c["architectures"] if x in _trades.ARCHITECTURE_KINDS and _trades.ARCHITECTURE_KINDS[x][0]
-    ]
+    mc_ok = [x for x in c["architectures"] if is_montecarlo_architecture(x)]
     for a in mc["architectures"]:
         if a not in mc_ok:
             fail(
                 f"{where}.montecarlo.architectures",
-                f"must be IMU architectures of the case without rover sensors ({', '.join(mc_ok)}; "
-                "the Monte Carlo does not simulate rover sensors yet), "
+                f"must be IMU architectures of the case ({', '.join(mc_ok)}; zaru is covariance-only), "
                 f"got {a!r}",
             )
     for t in mc["tracks"]:
@@ -402,6 +399,10 @@ def case_rover(params, track, architectures=None):
         star_sun_exclusion=float(r["star_sun_exclusion_deg"]) * DEG,
         vo_fraction=float(r["vo_fraction"]),
         vo_dropout=float(r["vo_dropout"]),
+        odometer_slip_rate=float(r["odometer_slip_bursts_per_h"]) / HOUR,
+        odometer_slip_duration=float(r["odometer_slip_burst_s"]),
+        odometer_slip_fraction=float(r["odometer_slip_fraction"]),
+        odometer_slip_in_filter=bool(r["odometer_slip_in_filter"]),
     )
 
 
@@ -515,6 +516,16 @@ def architecture_rover(params, name, track):
     if not sensors:
         return None
     return dataclasses.replace(case_rover(params, track, [name]), sensors=sensors)
+
+
+def is_montecarlo_architecture(name):
+    """Whether the closed-loop Monte Carlo can fly architecture ``name``: the IMU in the loop
+    and no ``zaru`` (whose truth is the IMU's own gyro errors, :mod:`lunarnav.aiding.montecarlo`)."""
+    try:
+        with_imu, _kinds, sensors = _trades.parse_architecture(name)
+    except ValueError:
+        return False
+    return with_imu and "zaru" not in sensors
 
 
 def is_filter_architecture(name):

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from lunarnav.aiding import montecarlo as _montecarlo
+from lunarnav.aiding import rover as _rover
 from lunarnav.aiding import trades as _trades
 from lunarnav.aiding.measurements import TYPE_CODES
 from lunarnav.aiding.montecarlo import Observables
@@ -22,9 +23,23 @@ from lunarnav.study import aiding_config as _acfg
 
 __all__ = ["TYPE_UNITS", "case_covariances", "case_observables", "observables_product", "read_observables"]
 
-#: Units of each radio measurement type (lunarnav.aiding.measurements.TYPE_CODES): ranges and
-#: pseudoranges in metres, their rates in metres per second.
-TYPE_UNITS = {"range": "m", "pseudorange": "m", "range_rate": "m s-1", "pseudorange_rate": "m s-1"}
+#: Units of each measurement type (lunarnav.aiding.measurements.TYPE_CODES): ranges and
+#: pseudoranges in metres, their rates and the rover's velocity measurements in metres per
+#: second, the Sun heading and the star tracker's attitude components in radians. Rover rows
+#: name their sensor as the source (lunarnav.aiding.rover.SENSOR_OF_CODE).
+TYPE_UNITS = {
+    "range": "m",
+    "pseudorange": "m",
+    "range_rate": "m s-1",
+    "pseudorange_rate": "m s-1",
+    "odometer_speed": "m s-1",
+    "nhc_lateral": "m s-1",
+    "nhc_vertical": "m s-1",
+    "zupt": "m s-1",
+    "sun_heading": "rad",
+    "star_attitude": "rad",
+    "vo_velocity": "m s-1",
+}
 
 
 def _type_names():
@@ -112,6 +127,7 @@ def case_observables(params, track_name, snakemake_job=False):
                 h,
                 clock=clock,
                 vertical=sc.vertical,
+                rover=_acfg.architecture_rover(params, a, track),
             )
             for h in hs
         ]
@@ -150,7 +166,7 @@ def observables_product(observables, track, params, snakemake_job=False):
         m = first.step.size
         rows["time"].append(np.asarray(first.t, float))
         rows["architecture"].append(np.full(m, a))
-        rows["source"].append(np.array(first.source_names)[first.source] if m else np.array([], str))
+        rows["source"].append(_row_sources(first) if m else np.array([], str))
         rows["type"].append(np.array([names[int(c)] for c in first.mtype]) if m else np.array([], str))
         rows["row"].append(np.arange(m))
         rows["sigma"].append(np.asarray(first.sigma, float))
@@ -164,6 +180,13 @@ def observables_product(observables, track, params, snakemake_job=False):
     return observables_dataset(
         rows, parts, history, track, params, TYPE_UNITS, initial=initial, snakemake_job=snakemake_job
     )
+
+
+def _row_sources(obs):
+    """The source name of each row: the radio source, or the rover sensor (source -1)."""
+    sensor = _rover.SENSOR_OF_CODE
+    names = [obs.source_names[j] if j >= 0 else sensor[int(c)] for j, c in zip(obs.source, obs.mtype)]
+    return np.array(names, str)
 
 
 def read_observables(ds, architecture, history, dt):
@@ -195,13 +218,16 @@ def read_observables(ds, architecture, history, dt):
     if not np.array_equal(cols["row"][order], np.arange(order.size)):
         raise ValueError(f"observables: the rows of architecture {architecture} are not one schedule")
     cols = {name: v[order] for name, v in cols.items()}
-    source_names = tuple(dict.fromkeys(cols["source"]))
+    rover = np.isin(cols["mtype"], list(_rover.TYPE_CODES.values()))
+    source_names = tuple(dict.fromkeys(cols["source"][~rover]))
     a = list(ds["architecture"].values.astype(str)).index(architecture)
     return Observables(
         history=int(history),
         step=np.rint(cols["t"] / dt).astype(np.int64),
         t=cols["t"],
-        source=np.array([source_names.index(s) for s in cols["source"]], dtype=np.int64),
+        source=np.array(
+            [-1 if r else source_names.index(s) for s, r in zip(cols["source"], rover)], dtype=np.int64
+        ),
         source_names=source_names,
         mtype=cols["mtype"],
         value=cols["value"],

@@ -1,8 +1,12 @@
 """The observables of an aided case on a track (``results/aiding/{case}/{track}-observables.nc``):
-the simulated radio measurements of every Monte Carlo history as they enter the filter.
+the simulated radio (and rover-sensor) measurements of every Monte Carlo history as they
+enter the filter.
 
 One row dimension per measurement type (``range``, ``range_rate``, ``pseudorange``,
-``pseudorange_rate``: each type has one unit), so every variable has a single ``units``:
+``pseudorange_rate``, and the rover's ``odometer_speed``, ``nhc_lateral``, ... of
+:data:`lunarnav.aiding.measurements.TYPE_CODES`: each type has one unit), so every variable
+has a single ``units``; a rover row's ``<type>_source`` is its sensor, its ``source_error``
+the sensor's own systematic error (odometer scale factor, slip bursts):
 
 - ``<type>_time`` (<type>) CF time of the measurement, ``<type>_architecture``,
   ``<type>_source`` (names), ``<type>_row`` (its position in the architecture's schedule: the
@@ -119,7 +123,7 @@ def observables_dataset(rows, parts, history, track, params, type_units, initial
             (ty,),
             np.asarray(rows["source"]).astype(str)[sel],
             {
-                "long_name": f"radio source of the {words} measurement",
+                "long_name": f"radio source or rover sensor of the {words} measurement",
                 "coverage_content_type": "auxiliaryInformation",
             },
         )

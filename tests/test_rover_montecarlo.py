@@ -1,0 +1,294 @@
+"""The rover's own sensors in the closed-loop Monte Carlo (lunarnav.aiding.montecarlo):
+measurement functions against the covariance analysis' rows (numerical Jacobians at the
+truth), NEES in its chi-square band, a Sun heading update against the posterior sigma,
+odometry against scale factor x distance, and the odometer's slip bursts (truth only)."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from scipy.stats import chi2
+
+from lunarnav.aiding import _observation_kernels as K
+from lunarnav.aiding import covariance as aiding
+from lunarnav.aiding import montecarlo as mc_
+from lunarnav.aiding import rover as R
+from lunarnav.core import imu, tracks
+from lunarnav.core.constants import DEG, HOUR
+from lunarnav.core.frames import rotvec_to_dcm
+from lunarnav.sky import geometry as sky
+
+NAV = imu.resolve_imu("navigation-grade")
+
+
+def _track(kind, duration, **kw):
+    return tracks.make_track(tracks.preset(kind, duration=duration, **kw), tracks.time_grid(duration, 1.0))
+
+
+def _chi2_band(n, level=0.99):
+    """Two-sided band of the sample variance / true variance over ``n`` draws (mean known 0 or not)."""
+    a = (1 - level) / 2
+    return chi2.ppf(a, n - 1) / (n - 1), chi2.ppf(1 - a, n - 1) / (n - 1)
+
+
+def _numerical_jacobian(ty, r, v, C, rs, vs):
+    """Central differences of the measurement over ``[dr, dv, psi]`` (C_nav = exp(-[psi x]) C)."""
+    none = np.empty(0)
+    out = np.zeros(9)
+    for j in range(9):
+        h = 1.0 if j < 3 else (1e-3 if j < 6 else 1e-6)
+        vals = []
+        for sgn in (1.0, -1.0):
+            d = np.zeros(9)
+            d[j] = sgn * h
+            Cp = rotvec_to_dcm(-d[6:9]) @ C
+            vals.append(K.evaluate(ty, r + d[0:3], v + d[3:6], Cp, rs, vs, none))
+        dv = vals[0] - vals[1]
+        if ty == R.TYPE_CODES["sun_heading"]:
+            dv = (dv + math.pi) % (2 * math.pi) - math.pi
+        out[j] = dv / (2 * h)
+    return out
+
+
+@pytest.mark.parametrize(
+    "sensors, track_kw",
+    [
+        (("odometry", "nhc", "sun", "star", "vo"), {}),
+        (("odometry", "zupt"), {"stop_every": 300.0, "stop_length": 60.0, "stop_ramp": 20.0}),
+    ],
+)
+def test_measurement_functions_agree_with_the_covariance_rows_at_the_truth(sensors, track_kw):
+    tr = _track("circle", 900.0, **track_kw)
+    el = np.full(tr.t.size, 30 * DEG)  # Sun 60 deg off the star tracker's zenith boresight
+    sens = R.RoverSensors(sensors=sensors, sun_elevation=el, sun_interval=60.0, vo_interval=30.0)
+    cov = aiding.covariance(tr, NAV, (), rover=sens, decimate_s=300.0)
+    sc = cov.schedule
+    rs, vs = mc_.row_parameters(sc, [], tr)
+    seen = set()
+    rng = np.random.default_rng(1)
+    for i in rng.choice(sc.step.size, size=min(400, sc.step.size), replace=False):
+        k, ty = sc.step[i], int(sc.mtype[i])
+        seen.add(ty)
+        r, v, C = tr.r_i[k], tr.v_i[k], tr.C_ib[k]
+        hn = np.zeros(9)
+        value = K.evaluate(ty, r, v, C, rs[i], vs[i], hn)
+        num = _numerical_jacobian(ty, r, v, C, rs[i], vs[i])
+        scale = max(1.0, np.abs(sc.h_nav[i]).max())
+        np.testing.assert_allclose(num, sc.h_nav[i], atol=1e-6 * scale, err_msg=f"type {ty} row {i}")
+        np.testing.assert_allclose(hn, sc.h_nav[i], atol=1e-9 * scale, err_msg=f"type {ty} row {i}")
+        # the value at the truth, from the track's own kinematics
+        fwd = tr.speed[k]
+        if ty == R.TYPE_CODES["odometer_speed"]:
+            assert value == pytest.approx(fwd, abs=1e-9)
+            assert sc.val[i, 0] == pytest.approx(value, abs=1e-12)  # the scale factor's entry v_bx
+        elif ty == R.TYPE_CODES["vo_velocity"]:
+            assert value == pytest.approx(fwd if sc.axis[i] == 0 else 0.0, abs=1e-9)
+        elif ty in (R.TYPE_CODES["nhc_lateral"], R.TYPE_CODES["nhc_vertical"], R.TYPE_CODES["zupt"]):
+            assert abs(value) < 1e-9  # no side slip, no climb; parked at a ZUPT
+        elif ty == R.TYPE_CODES["sun_heading"]:
+            b = tr.C_nb[k][:, 0]  # forward axis in east, north, up
+            assert value == pytest.approx(math.atan2(b[0], b[1]), abs=1e-12)
+        elif ty == R.TYPE_CODES["star_attitude"]:
+            assert abs(value) < 1e-15
+    assert seen == {
+        R.TYPE_CODES[t] for s in sensors for t in R.TYPE_CODES if R.SENSOR_OF_CODE[R.TYPE_CODES[t]] == s
+    }
+
+
+def test_heading_innovation_wraps_to_minus_pi_pi():
+    sun, rng_code = R.TYPE_CODES["sun_heading"], 0
+    for y, w in [
+        (math.pi, math.pi),
+        (-math.pi, math.pi),
+        (3 * math.pi - 0.1, math.pi - 0.1),
+        (-7.0, -7.0 + 2 * math.pi),
+    ]:
+        assert K.wrap(sun, y) == pytest.approx(w, abs=1e-12)
+    assert K.wrap(rng_code, 7.0) == 7.0  # a range is not an angle
+
+
+def _nees_inside(mc, n):
+    lo, hi = mc_.nees_band(n)
+    mean = np.mean(mc.nees[:, 1:], axis=0)
+    return ((mean >= lo) & (mean <= hi)).mean(), mean
+
+
+def test_odometry_and_nhc_monte_carlo_nees_in_band():
+    tr = _track("circle", 1800.0)
+    sens = R.RoverSensors(sensors=("odometry", "nhc"))
+    cov = aiding.covariance(tr, NAV, (), rover=sens, decimate_s=60.0)
+    n = 60
+    mc = mc_.montecarlo(cov, tr, NAV, (), 17, np.arange(n))
+    inside, mean = _nees_inside(mc, n)
+    assert inside >= 0.8, mean
+    # the filter's east/north sigma against the sample std (chi-square band at 99 %)
+    lo, hi = _chi2_band(n)
+    sig = cov.position_sigma[::60][1:, :2]
+    ratio2 = np.mean(mc.position_error[:, 1:, :2] ** 2, axis=0) / sig**2
+    assert lo * 0.8 < np.median(ratio2) < hi * 1.2
+
+
+def test_odometry_nhc_sun_monte_carlo_at_a_daytime_epoch():
+    # the paper's circle at 2026-01-08T00:00Z: the Sun is 37 deg up (ephemeris); a 2-deg initial
+    # heading error that only the Sun heading removes
+    tr = _track("circle", 1800.0)
+    spec = sky.SourceSpec(name="sun", kind="sun", mask=-0.5 * math.pi)
+    el = sky.sky_geometry(tr, "2026-01-08T00:00:00Z", [spec])["sun"].elevation
+    assert el.min() > 30 * DEG
+    sens = R.RoverSensors(sensors=("odometry", "nhc", "sun"), sun_elevation=el, sun_interval=120.0)
+    cov = aiding.covariance(tr, NAV, (), rover=sens, decimate_s=60.0, initial_heading_sigma=2 * DEG)
+    assert np.any(cov.schedule.mtype == R.TYPE_CODES["sun_heading"])
+    n = 60
+    mc = mc_.montecarlo(cov, tr, NAV, (), 23, np.arange(n))
+    inside, mean = _nees_inside(mc, n)
+    assert inside >= 0.8, mean
+    # heading error against the filter's heading sigma
+    lo, hi = _chi2_band(n)
+    ratio2 = np.mean(mc.attitude_error[:, 1:, 2] ** 2, axis=0) / cov.attitude_sigma[::60][1:, 2] ** 2
+    assert lo * 0.8 < np.median(ratio2) < hi * 1.2
+
+
+@pytest.mark.parametrize("elevation_deg, sigma_deg", [(30.0, 0.5), (60.0, 0.1)])
+def test_sun_heading_update_collapses_the_monte_carlo_heading_error(elevation_deg, sigma_deg):
+    # parked, a 1-deg initial attitude error, one Sun heading at t = 0: the heading error across
+    # histories has the posterior 1 / sqrt(1/prior^2 + cos(el)^2 / sigma^2) as its std
+    tr = _track("static", 120.0)
+    model = imu.ImuModel(initial_attitude=1.0 * DEG)
+    el = np.full(tr.t.size, elevation_deg * DEG)
+    sens = R.RoverSensors(sensors=("sun",), sun_sigma=sigma_deg * DEG, sun_elevation=el, sun_interval=120.0)
+    cov = aiding.covariance(tr, model, (), rover=sens, decimate_s=60.0)
+    s_eff = sigma_deg / math.cos(elevation_deg * DEG)
+    post = 1.0 / math.sqrt(1.0 + 1.0 / s_eff**2) * DEG
+    assert cov.attitude_sigma[0, 2] == pytest.approx(post, rel=1e-9)
+    n = 400
+    mc = mc_.montecarlo(cov, tr, model, (), 5, np.arange(n))
+    e = mc.attitude_error[:, 0, 2]
+    lo, hi = _chi2_band(n)
+    assert lo < np.mean(e**2) / post**2 < hi
+    assert abs(e.mean()) < 4 * post / math.sqrt(n)
+    # tilt untouched: still the 1-deg prior
+    assert lo < np.mean(mc.attitude_error[:, 0, :2] ** 2) / DEG**2 < hi
+
+
+def test_monte_carlo_odometry_with_perfect_gyros_matches_the_covariance_along_track():
+    # perfect gyros, a navigation-class accelerometer noise (VRW 0.1 m/s/sqrt(h)) and the
+    # odometer: the along-track (east, outbound) error of the closed loop has the covariance
+    # analysis' sigma (chi-square band) and no mean, and that sigma lies below the odometer-only
+    # dead reckoning hypot(sigma_s d, sigma_odo sqrt(t)) (the closed form of
+    # tests/test_rover_sensors.py): the IMU sees part of the scale factor on the ramp. (With an
+    # accelerometer too noisy to see it the EKF of the bilinear (1 + s) v is biased: the
+    # module docstring of lunarnav.aiding.montecarlo.)
+    T = 1200.0
+    tr = tracks.make_track(
+        tracks.preset("straight", duration=6 * HOUR, speed_profile="trapezoid", ramp_time=60.0),
+        tracks.time_grid(T, 1.0),
+    )
+    model = imu.ImuModel(accel_vrw=0.1 / 60.0)
+    sens = R.RoverSensors(sensors=("odometry",), odometer_scale_factor=0.02)
+    cov = aiding.covariance(tr, model, (), rover=sens, decimate_s=300.0)
+    n = 200
+    mc = mc_.montecarlo(cov, tr, model, (), 9, np.arange(n))
+    d = np.concatenate([[0.0], np.cumsum(0.5 * (tr.speed[1:] + tr.speed[:-1]))])
+    lo, hi = _chi2_band(n)
+    for j, t in enumerate(cov.t_cov[1:], start=1):
+        k = int(t)
+        sig = cov.position_sigma[k, 0]
+        dead_reckoning = math.hypot(sens.odometer_scale_factor * d[k], sens.odometer_sigma * math.sqrt(k))
+        assert sig < dead_reckoning
+        e = mc.position_error[:, j, 0]
+        assert lo < np.mean(e**2) / sig**2 < hi, (t, sig)
+        assert abs(e.mean()) < 3 * sig / math.sqrt(n)
+
+
+def _odometer_case(**kw):
+    tr = _track("circle", 1800.0)
+    sens = R.RoverSensors(sensors=("odometry", "nhc"), **kw)
+    return tr, sens, aiding.covariance(tr, NAV, (), rover=sens, decimate_s=60.0)
+
+
+def test_slip_bursts_are_truth_only_and_off_by_default():
+    tr, plain, cov = _odometer_case()
+    bursts = R.RoverSensors(
+        sensors=plain.sensors,
+        odometer_slip_rate=6.0 / HOUR,
+        odometer_slip_duration=60.0,
+        odometer_slip_fraction=0.3,
+    )
+    sc = cov.schedule
+    odo = sc.mtype == R.TYPE_CODES["odometer_speed"]
+    a = mc_.observables(cov, tr, NAV, (), 4, 2)
+    assert all(
+        np.array_equal(getattr(a, f), getattr(mc_.observables(cov, tr, NAV, (), 4, 2, rover=plain), f))
+        for f in ("value", "noise", "source_error")
+    )  # no bursts configured: the same draws as no options at all
+    b = mc_.observables(cov, tr, NAV, (), 4, 2, rover=bursts)
+    assert np.array_equal(a.noise, b.noise) and np.array_equal(a.value[~odo], b.value[~odo])
+    extra = b.source_error[odo] - a.source_error[odo]
+    on = extra != 0
+    assert on.any() and not on.all()
+    np.testing.assert_allclose(extra[on], 0.3 * sc.val[odo, 0][on], rtol=1e-12)  # fraction x speed
+    # burst time: the share of rows inside one averages 1 - exp(-rate duration) over histories
+    shares = [
+        np.mean(
+            mc_.observables(cov, tr, NAV, (), 4, h, rover=bursts).source_error[odo] != a_h.source_error[odo]
+        )
+        for h, a_h in ((h, mc_.observables(cov, tr, NAV, (), 4, h)) for h in range(40))
+    ]
+    p = bursts.slip_active_fraction
+    assert p == pytest.approx(-math.expm1(-6.0 * 60.0 / 3600.0))
+    assert np.mean(shares) == pytest.approx(p, abs=4 * np.std(shares) / math.sqrt(40) + 0.01)
+    # the filter does not know them (same rows) unless asked: then R gains the mean square
+    assert np.array_equal(aiding.covariance(tr, NAV, (), rover=bursts, decimate_s=60.0).schedule.R, sc.R)
+    told = dataclasses.replace(bursts, odometer_slip_in_filter=True)
+    R_told = aiding.covariance(tr, NAV, (), rover=told, decimate_s=60.0).schedule.R
+    np.testing.assert_allclose(R_told[odo], sc.R[odo] + (0.3 * sc.val[odo, 0]) ** 2 * p, rtol=1e-12)
+    assert np.array_equal(R_told[~odo], sc.R[~odo])
+
+
+def test_unknown_slip_bursts_make_the_filter_overconfident():
+    tr, _plain, cov = _odometer_case()
+    bursts = R.RoverSensors(
+        sensors=("odometry", "nhc"),
+        odometer_slip_rate=20.0 / HOUR,
+        odometer_slip_duration=60.0,
+        odometer_slip_fraction=0.5,
+    )
+    n = 40
+    good = mc_.montecarlo(cov, tr, NAV, (), 3, np.arange(n))
+    bad = mc_.montecarlo(cov, tr, NAV, (), 3, np.arange(n), rover=bursts)
+    _lo, hi = mc_.nees_band(n)
+    assert np.mean(bad.nees[:, -1]) > 3 * hi > 3 * np.mean(good.nees[:, -1])
+
+
+def test_zaru_is_refused_by_the_monte_carlo_in_one_line():
+    tr = _track("static", 60.0)
+    cov = aiding.covariance(tr, NAV, (), rover=R.RoverSensors(sensors=("zupt", "zaru")))
+    with pytest.raises(ValueError, match="zaru is not simulated") as exc:
+        mc_.montecarlo(cov, tr, NAV, (), 1, [0])
+    assert "\n" not in str(exc.value)
+
+
+def test_rover_observables_replay_the_monte_carlo_bit_for_bit():
+    from lunarnav.core import strapdown
+
+    tr = _track("circle", 600.0)
+    el = np.full(tr.t.size, 20 * DEG)
+    sens = R.RoverSensors(
+        sensors=("odometry", "nhc", "sun", "star", "vo"), sun_elevation=el, sun_interval=60.0
+    )
+    cov = aiding.covariance(tr, NAV, (), rover=sens, decimate_s=60.0)
+    hs = [0, 5]
+    mc = mc_.montecarlo(cov, tr, NAV, (), 8, hs, keep_observables=True)
+    errors, dth, dvm = mc_._sample_increments(tr, NAV, 8, np.asarray(hs))
+    C0 = strapdown.initial_attitude(tr, errors)
+    for b, obs in enumerate(mc.observables):
+        sol = mc_.filter_history(cov, tr, NAV, (), dth[b], dvm[b], obs, C0[b])
+        assert np.array_equal(sol.position_error, mc.position_error[b])
+        assert np.array_equal(sol.attitude_error, mc.attitude_error[b])
+        # value - noise - sensor error = the measurement function at the truth
+        odo = obs.mtype == R.TYPE_CODES["odometer_speed"]
+        np.testing.assert_allclose(
+            (obs.value - obs.noise - obs.source_error)[odo], tr.speed[obs.step[odo]], atol=1e-9
+        )
+        assert np.all(obs.source[odo] == -1) and not np.any(obs.clock_error)
