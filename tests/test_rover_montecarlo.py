@@ -292,3 +292,100 @@ def test_rover_observables_replay_the_monte_carlo_bit_for_bit():
             (obs.value - obs.noise - obs.source_error)[odo], tr.speed[obs.step[odo]], atol=1e-9
         )
         assert np.all(obs.source[odo] == -1) and not np.any(obs.clock_error)
+
+
+def _cf_report(path, tmp_path):
+    import json
+
+    from compliance_checker.runner import CheckSuite, ComplianceChecker
+
+    CheckSuite.load_all_available_checkers()
+    out = tmp_path / f"{path.stem}.json"
+    _passed, errors = ComplianceChecker.run_checker(
+        str(path), ["cf:1.11"], 0, "normal", output_filename=str(out), output_format="json"
+    )
+    return errors, json.loads(out.read_text())["cf:1.11"]
+
+
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")
+def test_rover_monte_carlo_case_products_are_cf_clean_and_hold_the_attitude_check(tmp_path):
+    import xarray as xr
+
+    from lunarnav.aiding import trades
+    from lunarnav.io import netcdf, products
+    from lunarnav.study import aiding_config as acfg
+    from lunarnav.study import observables as sobs
+
+    arch = "imu+odometry+nhc+sun"
+    config = {
+        "epoch": "2026-01-08T00:00:00Z",  # daytime on the paper's circle (Sun 37 deg up)
+        "scenarios": {"s": {"tracks": ["circle"], "duration_h": 0.25, "histories": 2}},
+        "aiding": {
+            "cases": {
+                "c": {
+                    "scenario": "s",
+                    "architectures": ["imu", arch],
+                    "initial_heading_sigma_deg": 2.0,
+                    "rover": {"sun_interval_s": 60},
+                    "montecarlo": {"histories": 30, "architectures": [arch], "tracks": ["circle"]},
+                }
+            }
+        },
+    }
+    p = acfg.resolve_cases(config)["c"]
+    sc = acfg.case_scenario(p)
+    tr = tracks.make_track(sc.track("circle"), sc.time_grid())
+    links, clock = acfg.case_objects(p)
+    res = trades.run(
+        tr,
+        sc.imu,
+        acfg.case_sources(p, tr),
+        links,
+        clock,
+        p["architectures"],
+        vertical=sc.vertical,
+        output_interval_s=p["output_interval_s"],
+        **acfg.initial_knowledge(p),
+        rover=acfg.case_rover(p, tr),
+    )
+    assert np.any(res[arch].covariance.schedule.mtype == R.TYPE_CODES["sun_heading"])
+    mc = {
+        arch: mc_.montecarlo(
+            res[arch].covariance,
+            tr,
+            sc.imu,
+            res[arch].sources,
+            p["seed"],
+            np.arange(30),
+            clock=clock,
+            vertical=sc.vertical,
+            rover=acfg.architecture_rover(p, arch, tr),
+        )
+    }
+    path = tmp_path / "circle.nc"
+    netcdf.write_netcdf(products.aiding_dataset(res, tr, p, mc), path)
+    errors, report = _cf_report(path, tmp_path)
+    assert not errors and report["high_count"] == 0 and report["medium_count"] == 0
+    ds = xr.open_dataset(path)
+    rms = ds["mc_attitude_error_rms"].sel(architecture=arch, enu="up").values[1:]
+    sig = ds["mc_attitude_sigma"].sel(architecture=arch, enu="up").values[1:]
+    assert ds["mc_attitude_error_rms"].attrs["units"] == "rad"
+    lo, hi = _chi2_band(30)
+    assert lo < np.median(rms**2 / sig**2) < hi
+    assert np.all(np.isnan(ds["mc_attitude_error_rms"].sel(architecture="imu").values))
+    ds.close()
+    # the observables product carries the rover rows (sensor as source) and reads back exactly
+    odsp = tmp_path / "circle-observables.nc"
+    netcdf.write_netcdf(sobs.case_observables(p, "circle"), odsp)
+    errors, report = _cf_report(odsp, tmp_path)
+    assert not errors and report["high_count"] == 0 and report["medium_count"] == 0
+    ods = xr.open_dataset(odsp, decode_times=False)
+    assert set(ods["odometer_speed_source"].values.astype(str)) == {"odometry"}
+    assert ods["sun_heading_value"].attrs["units"] == "rad"
+    back = sobs.read_observables(ods, arch, 3, tr.dt)
+    want = mc_.observables(
+        res[arch].covariance, tr, sc.imu, (), p["seed"], 3, clock=clock, vertical=sc.vertical
+    )
+    for f in ("step", "source", "mtype", "value", "noise", "source_error", "sigma"):
+        assert np.array_equal(getattr(back, f), getattr(want, f)), f
+    ods.close()

@@ -36,6 +36,17 @@ AIDING_VARIABLES = {
         "Monte Carlo root-mean-square position error (closed-loop filter on replayed "
         "histories) in the true local east/north/up frame",
     ),
+    "mc_attitude_error_rms": (
+        "rad",
+        "Monte Carlo root-mean-square attitude error of the closed-loop filter (rotation about "
+        "the east and north axes: tilt; about up: heading) in the true local east/north/up frame",
+    ),
+    "mc_attitude_sigma": (
+        "rad",
+        "1-sigma attitude error of the covariance analysis of the Monte Carlo architectures "
+        "(rotation about the east and north axes: tilt; about up: heading) in the true local "
+        "east/north/up frame",
+    ),
     "mc_nees_mean": (
         "1",
         "Monte Carlo mean normalised estimation error squared of the horizontal position "
@@ -101,7 +112,9 @@ def aiding_dataset(results, track, params, mc=None, elapsed_s=None, snakemake_jo
         time) [m] (NaN where a radio-only epoch has no fix), ``horizontal_3sigma``
         (architecture, time) [m], ``fix`` (architecture, time) flag, and where a Monte Carlo
         ran ``mc_position_error_rms`` (architecture, enu, time) [m], ``mc_nees_mean``
-        (architecture, time) (NaN elsewhere), ``mc_histories`` (architecture); with
+        (architecture, time) (NaN elsewhere), ``mc_histories`` (architecture), the attitude
+        error's RMS ``mc_attitude_error_rms`` beside the covariance analysis' attitude 1-sigma
+        ``mc_attitude_sigma`` (architecture, enu, time) [rad]; with
         ``fix3d``, the relay DOPs and satellites in view (time) and the 3-D fix sigmas.
         Every east/north/up quantity is in the track's error frame (attribute
         ``error_frame``: ``enu`` true local east/north/up, ``grid`` on polar tracks).
@@ -235,6 +248,27 @@ def aiding_dataset(results, track, params, mc=None, elapsed_s=None, snakemake_jo
                 "coverage_content_type": "modelResult",
             },
         )
+        att_rms = np.full(sig.shape, np.nan)
+        att_sig = np.full(sig.shape, np.nan)
+        for i, n in enumerate(names):
+            if n in mc and mc[n].attitude_error is not None:
+                att_rms[i] = np.sqrt(np.mean(mc[n].attitude_error ** 2, axis=0)).T
+                cov = results[n].covariance
+                att_sig[i] = np.asarray(cov.attitude_sigma, float)[np.searchsorted(cov.t, t)].T
+        for key, values in (("mc_attitude_error_rms", att_rms), ("mc_attitude_sigma", att_sig)):
+            u, ln = AIDING_VARIABLES[key]
+            data[key] = (
+                ("architecture", "enu", "time"),
+                values,
+                {
+                    "units": u,
+                    "long_name": in_frame(ln, frame),
+                    "error_frame": frame,
+                    "coverage_content_type": "modelResult",
+                    "comment": "NaN for the architectures without a Monte Carlo; the heading "
+                    "(up) entries check a Sun or star update (lunarnav.aiding.montecarlo)",
+                },
+            )
         u, ln = AIDING_VARIABLES["mc_nees_mean"]
         data["mc_nees_mean"] = (
             ("architecture", "time"),
