@@ -149,11 +149,19 @@ def test_odometry_nhc_sun_monte_carlo_at_a_daytime_epoch():
     assert lo * 0.8 < np.median(ratio2) < hi * 1.2
 
 
-@pytest.mark.parametrize("elevation_deg, sigma_deg", [(30.0, 0.5), (60.0, 0.1)])
-def test_sun_heading_update_collapses_the_monte_carlo_heading_error(elevation_deg, sigma_deg):
-    # parked, a 1-deg initial attitude error, one Sun heading at t = 0: the heading error across
+@pytest.mark.parametrize(
+    "elevation_deg, sigma_deg, kind, kw",
+    [
+        (30.0, 0.5, "static", {}),
+        (60.0, 0.1, "static", {}),
+        # heading south, 180 deg: the measured headings straddle +-pi (wrapped innovations)
+        (30.0, 0.5, "straight", {"azimuth": math.pi}),
+    ],
+)
+def test_sun_heading_update_collapses_the_monte_carlo_heading_error(elevation_deg, sigma_deg, kind, kw):
+    # a 1-deg initial attitude error, one Sun heading at t = 0: the heading error across
     # histories has the posterior 1 / sqrt(1/prior^2 + cos(el)^2 / sigma^2) as its std
-    tr = _track("static", 120.0)
+    tr = _track(kind, 120.0, **kw)
     model = imu.ImuModel(initial_attitude=1.0 * DEG)
     el = np.full(tr.t.size, elevation_deg * DEG)
     sens = R.RoverSensors(sensors=("sun",), sun_sigma=sigma_deg * DEG, sun_elevation=el, sun_interval=120.0)
@@ -389,3 +397,47 @@ def test_rover_monte_carlo_case_products_are_cf_clean_and_hold_the_attitude_chec
     for f in ("step", "source", "mtype", "value", "noise", "source_error", "sigma"):
         assert np.array_equal(getattr(back, f), getattr(want, f)), f
     ods.close()
+
+
+@pytest.mark.slow
+def test_workflow_rover_case_with_a_monte_carlo(tmp_path):
+    # a stopping rover, the Monte Carlo of imu+odometry+nhc+zupt replayed from the cube with
+    # slip bursts told to the filter: the NEES band is shown as for the radio cases
+    import pandas as pd
+    from conftest import make_workdir, snakemake
+
+    from lunarnav.io import netcdf
+
+    arch = "imu+odometry+nhc+zupt"
+    config = {
+        "seed": 3,
+        "maxima_histories": 0,
+        "tracks": {"halting": {"preset": "circle", "stops": {"every_s": 300, "for_s": 60}}},
+        "scenarios": {
+            "s": {"tracks": ["halting"], "duration_h": 0.25, "histories": 2, "histories_per_job": 2}
+        },
+        "aiding": {
+            "cases": {
+                "r": {
+                    "scenario": "s",
+                    "architectures": ["imu", arch],
+                    "rover": {
+                        "odometer_slip_bursts_per_h": 4,
+                        "odometer_slip_fraction": 0.02,
+                        "odometer_slip_in_filter": True,
+                    },
+                    "montecarlo": {"histories": 60, "architectures": [arch], "tracks": ["halting"]},
+                }
+            },
+        },
+    }
+    work = make_workdir(tmp_path, config)
+    snakemake(work, "--cores", "2", "results/aiding/REPORT.md", "results/aiding/r/halting-observables.nc")
+    df = pd.read_csv(work / "results/aiding/r/summary.csv").set_index("architecture")
+    assert df.loc[arch, "montecarlo_histories"] == 60
+    assert df.loc[arch, "nees_in_band_fraction"] >= 0.7
+    assert df.loc[arch, "within_3sigma_fraction"] >= 0.97
+    ds = netcdf.open_product(work / "results/aiding/r/halting.nc")
+    assert "mc_attitude_error_rms" in ds and "mc_nees_mean" in ds
+    obs = netcdf.open_product(work / "results/aiding/r/halting-observables.nc")
+    assert set(obs["zupt_source"].values.astype(str)) == {"zupt"}
