@@ -95,6 +95,16 @@ aiding:
     yutu:
       scenario: yutu
       architectures: [imu, imu+vo, imu+vo+nhc]
+    # The rover sensors in the closed-loop Monte Carlo (6 h, 100 histories). Measured on a
+    # loaded machine (to be re-measured idle): paper circle imu+odometry+nhc NEES in its 95 %
+    # band for 76 % of the epochs (median 1.73: the filter a little pessimistic), 99.9 % of the
+    # errors within +-3 sigma, 3 x MC RMS 61.7/121/59 m at 1/3/6 h against the 3-sigma
+    # 59.8/123/63.4 m, 100 s; imu+vo+sun 99.7 % in band, 60 s; south pole
+    # imu+odometry+nhc+sun 77 % in band, 99.9 % within +-3 sigma, 117 s.
+    rover-paper:
+      montecarlo: {histories: 100, architectures: [imu+odometry+nhc, imu+vo+sun], tracks: [circle]}
+    rover-south-pole:
+      montecarlo: {histories: 100, architectures: [imu+odometry+nhc+sun], tracks: [circle-south-pole]}
     south-pole-earth-up:
       montecarlo: {histories: 100, architectures: [imu+all], tracks: [circle-south-pole]}
     south-pole-earth-down:
