@@ -269,6 +269,36 @@ def test_unknown_slip_bursts_make_the_filter_overconfident():
     assert np.mean(bad.nees[:, -1]) > 3 * hi > 3 * np.mean(good.nees[:, -1])
 
 
+def test_slip_burst_keys_reach_the_monte_carlo_of_a_case():
+    from lunarnav.study import aiding_config as acfg
+
+    rover = {"odometer_slip_bursts_per_h": 4, "odometer_slip_burst_s": 20, "odometer_slip_fraction": 0.1}
+    config = {
+        "scenarios": {"s": {"tracks": ["circle"], "duration_h": 0.25, "histories": 2}},
+        "aiding": {
+            "cases": {"r": {"scenario": "s", "architectures": ["imu", "imu+odometry"], "rover": rover}}
+        },
+    }
+    p = acfg.resolve_cases(config)["r"]
+    tr = _track("circle", 60.0)
+    rv = acfg.architecture_rover(p, "imu+odometry", tr)
+    assert rv.slip_bursts and not rv.odometer_slip_in_filter
+    assert (rv.odometer_slip_rate, rv.odometer_slip_duration, rv.odometer_slip_fraction) == (
+        4 / HOUR,
+        20.0,
+        0.1,
+    )
+    assert not acfg.case_rover(
+        acfg.resolve_cases({**config, "aiding": {"cases": {"r": {"scenario": "s"}}}})["r"], tr
+    ).slip_bursts
+    bad = {**config["aiding"]["cases"]["r"], "rover": {"odometer_slip_fraction": -1}}
+    with pytest.raises(
+        ValueError, match=r"rover.odometer_slip_fraction: must be a number in \[0, 10\]"
+    ) as exc:
+        acfg.resolve_cases({**config, "aiding": {"cases": {"r": bad}}})
+    assert "\n" not in str(exc.value)
+
+
 def test_zaru_is_refused_by_the_monte_carlo_in_one_line():
     tr = _track("static", 60.0)
     cov = aiding.covariance(tr, NAV, (), rover=R.RoverSensors(sensors=("zupt", "zaru")))
@@ -401,8 +431,8 @@ def test_rover_monte_carlo_case_products_are_cf_clean_and_hold_the_attitude_chec
 
 @pytest.mark.slow
 def test_workflow_rover_case_with_a_monte_carlo(tmp_path):
-    # a stopping rover, the Monte Carlo of imu+odometry+nhc+zupt replayed from the cube with
-    # slip bursts told to the filter: the NEES band is shown as for the radio cases
+    # a stopping rover, the Monte Carlo of imu+odometry+nhc+zupt replayed from the cube: the
+    # NEES band is shown as for the radio cases
     import pandas as pd
     from conftest import make_workdir, snakemake
 
@@ -421,11 +451,6 @@ def test_workflow_rover_case_with_a_monte_carlo(tmp_path):
                 "r": {
                     "scenario": "s",
                     "architectures": ["imu", arch],
-                    "rover": {
-                        "odometer_slip_bursts_per_h": 4,
-                        "odometer_slip_fraction": 0.02,
-                        "odometer_slip_in_filter": True,
-                    },
                     "montecarlo": {"histories": 60, "architectures": [arch], "tracks": ["halting"]},
                 }
             },

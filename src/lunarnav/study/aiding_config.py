@@ -176,6 +176,12 @@ def _check(c, where, scen):
         _ranged(f"{where}.beacon.{k}", bc[k], "beacon", k)
     for k in ("sub_earth_lat_deg", "sub_earth_lon_deg"):
         _ranged(f"{where}.earth.{k}", c["earth"][k], "earth", k)
+    for k, v in c["rover"].items():
+        if k == "odometer_slip_in_filter":
+            if not isinstance(v, bool):
+                fail(f"{where}.rover.{k}", f"must be true or false, got {v!r}")
+        else:
+            _ranged(f"{where}.rover.{k}", v, "rover", k)
     mc = c["montecarlo"]
     _integer(f"{where}.montecarlo.histories", mc["histories"], "montecarlo", "histories")
     mc_ok = [x for x in c["architectures"] if is_montecarlo_architecture(x)]
