@@ -606,16 +606,18 @@ class Observables:
         IMU sample index; ``t = step * dt`` [s] (:attr:`t`).
     t : (m,) [s]
     source : (m,) int64
-        Index into :attr:`source_names`.
+        Index into :attr:`source_names`; -1 on a rover sensor's row (its sensor:
+        :data:`lunarnav.aiding.rover.SENSOR_OF_CODE` of its ``mtype``).
     source_names : tuple of str
     mtype : (m,) int64
         Type code (:data:`lunarnav.aiding.measurements.TYPE_CODES`).
     value : (m,) [m or m/s]
         The measurement: the row's function at the true state plus :attr:`noise`,
         :attr:`source_error` and :attr:`clock_error`.
-    noise, source_error, clock_error : (m,) [m or m/s]
+    noise, source_error, clock_error : (m,) [m, m/s or rad]
         Its white-noise part, source-side error (range bias, signal-in-space, satellite
-        clock) and rover clock part.
+        clock; on a rover row the sensor's own error: odometer scale factor times the speed,
+        slip bursts) and rover clock part.
     sigma : (m,) [m or m/s]
         The white-noise 1-sigma the filter assumes.
     usable : (m,) bool
