@@ -2,7 +2,7 @@
 #
 #   snakemake --cores 2 --configfile config/extras.yaml
 #
-# runs the default study plus what is below (152 more jobs, 265 in all, as `snakemake -n`
+# runs the default study plus what is below (154 more jobs, 267 in all, as `snakemake -n`
 # counts them on 2026-12-20; on 2026-12-15 the 206 jobs of that day took 6 min 48 s on 2 idle
 # cores from an empty results/; with a target, put the target before --configfile, which
 # takes every word after it as a file). They are not in the default run to keep it to a few
@@ -141,6 +141,16 @@ aiding:
     yutu:
       scenario: yutu
       architectures: [imu, imu+vo, imu+vo+nhc]
+    # The rover sensors in the closed-loop Monte Carlo (6 h, 100 histories). Measured on a
+    # loaded machine (to be re-measured idle): paper circle imu+odometry+nhc NEES in its 95 %
+    # band for 76 % of the epochs (median 1.73: the filter a little pessimistic), 99.9 % of the
+    # errors within +-3 sigma, 3 x MC RMS 61.7/121/59 m at 1/3/6 h against the 3-sigma
+    # 59.8/123/63.4 m, 100 s; imu+vo+sun 99.7 % in band, 60 s; south pole
+    # imu+odometry+nhc+sun 77 % in band, 99.9 % within +-3 sigma, 117 s.
+    rover-paper:
+      montecarlo: {histories: 100, architectures: [imu+odometry+nhc, imu+vo+sun], tracks: [circle]}
+    rover-south-pole:
+      montecarlo: {histories: 100, architectures: [imu+odometry+nhc+sun], tracks: [circle-south-pole]}
     south-pole-earth-up:
       montecarlo: {histories: 100, architectures: [imu+all], tracks: [circle-south-pole]}
     # Chelmins et al. 2009: 100 histories of the chelmins-2009 cube (1 h). Measured: NEES in
