@@ -841,10 +841,19 @@ $defs:
           maximum: 360
           default: 0.0
     montecarlo:
-      description: a mapping with keys histories, architectures, tracks (the aided Monte Carlo)
+      description: a mapping with keys histories, architectures, tracks, gains (the aided Monte Carlo)
       type: object
       additionalProperties: false
       properties:
+        gains:
+          description: >-
+            one of own, covariance (own: the extended Kalman filter, each history propagating
+            its own covariance; covariance: the linearised filter about the reference
+            trajectory, every history on the covariance analysis' gains -- second order in the
+            navigation error from the first and several times faster, for 1,000+ histories;
+            lunarnav.aiding.montecarlo.GAIN_MODES)
+          enum: [own, covariance]
+          default: own
         histories:
           description: >-
             an integer >= 1 (histories replayed from the scenario cube) -- the cube holds

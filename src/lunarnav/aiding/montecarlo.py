@@ -38,8 +38,9 @@ import numpy as np
 from numba import njit
 from scipy.special import gammaincinv
 
-from lunarnav.aiding import _kalman
+from lunarnav.aiding import _gain_filter, _kalman
 from lunarnav.aiding import _observation_kernels as _obs
+from lunarnav.aiding import smoother as _smoother
 from lunarnav.aiding.covariance import dynamics
 from lunarnav.aiding.measurements import DEFAULT_CLOCK, clock_process_noise
 from lunarnav.core import _mechanization as _mech
@@ -51,6 +52,7 @@ from lunarnav.core.navigation_errors import C_ni_along
 from lunarnav.core.strapdown import initial_attitude
 
 __all__ = [
+    "GAIN_MODES",
     "STREAM_MEASUREMENTS",
     "AidedSolution",
     "MeasurementErrors",
@@ -69,6 +71,13 @@ __all__ = [
 #: source index ``len(sources)`` is the rover clock and ``len(sources) + 1`` the initial
 #: position.
 STREAM_MEASUREMENTS = _imu.OTHER_STREAMS["measurements"]
+
+#: Where the Monte Carlo's Kalman gains come from (``montecarlo(..., gains=...)``): ``own``, the
+#: extended Kalman filter (each history propagates and updates its own covariance, Jacobians
+#: at its navigated state); ``covariance``, the linearised filter about the reference
+#: trajectory (every history uses the covariance analysis' gains and covariance,
+#: :mod:`lunarnav.aiding._gain_filter`).
+GAIN_MODES = ("own", "covariance")
 
 #: Arrays of one run the kernel reads (all SI, inertial frame ``i``):
 #: ``r_true, v_true`` (n_time, 3), ``Cni`` (n_time, 3, 3) inertial -> error frame,
@@ -104,6 +113,12 @@ class MonteCarlo:
         Horizontal-position NEES ``e^T P_h^-1 e`` (2 degrees of freedom).
     observables : tuple of Observables or None
         Each history's measurements as they entered the filter (``keep_observables``).
+    gains : str
+        One of :data:`GAIN_MODES`: where the filter's gains came from.
+    smoothed_position_error, smoothed_velocity_error : (n_hist, n_dec, 3) [m, m/s] or None
+        The fixed-interval RTS-smoothed solution of each history (``smooth=True``, gains
+        mode ``covariance``; :func:`lunarnav.aiding.smoother.feedback_smooth`) minus the
+        truth, same frame as ``position_error``.
     """
 
     history: np.ndarray
@@ -112,6 +127,9 @@ class MonteCarlo:
     velocity_error: np.ndarray
     nees: np.ndarray
     observables: tuple | None = None
+    gains: str = "own"
+    smoothed_position_error: np.ndarray | None = None
+    smoothed_velocity_error: np.ndarray | None = None
 
 
 @njit(cache=True, nogil=True)
@@ -621,7 +639,30 @@ def _apply_attitude_error(C0, psi):
     return rotvec_to_dcm(-np.asarray(psi, float)) @ C0
 
 
-def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P):
+def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P, shared=None, res=None):
+    """One history: the extended filter (``shared`` None) or, with ``shared = (h_nav, gains)``,
+    the linearised filter on the covariance analysis' gains (residuals into ``res`` (m,))."""
+    if shared is not None:
+        _gain_filter.gain_history(
+            np.ascontiguousarray(dth, dtype=float),
+            np.ascontiguousarray(dvm, dtype=float),
+            run.truth,
+            run.rows,
+            shared[0],
+            shared[1],
+            np.ascontiguousarray(z, dtype=float),
+            run.sensor,
+            run.book,
+            run.dyn,
+            run.const,
+            np.ascontiguousarray(r0, dtype=float),
+            np.ascontiguousarray(v0, dtype=float),
+            np.ascontiguousarray(C0, dtype=float),
+            out_r,
+            out_v,
+            res,
+        )
+        return
     _filter_history(
         np.ascontiguousarray(dth, dtype=float),
         np.ascontiguousarray(dvm, dtype=float),
@@ -642,7 +683,26 @@ def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P):
     )
 
 
-def filter_history(cov, track, model, sources, dtheta, dv, obs, initial_attitude, vertical="surface"):
+def _shared_gains(cov, gains):
+    """``(h_nav, gains)`` of the covariance analysis for gains mode ``covariance``, None for ``own``."""
+    if gains not in GAIN_MODES:
+        raise ValueError(f"montecarlo: gains must be one of {', '.join(GAIN_MODES)}, got {gains!r}")
+    if gains == "own":
+        return None
+    if cov.gains is None:
+        raise ValueError(
+            "montecarlo: gains='covariance' needs the covariance analysis' gains "
+            "(lunarnav.aiding.covariance.covariance(..., store_gains=True))"
+        )
+    return (
+        np.ascontiguousarray(cov.schedule.h_nav, dtype=float),
+        np.ascontiguousarray(cov.gains, dtype=float),
+    )
+
+
+def filter_history(
+    cov, track, model, sources, dtheta, dv, obs, initial_attitude, vertical="surface", gains="own"
+):
     """Run the aided filter on external IMU increments and observables (one history).
 
     The same compiled filter as :func:`montecarlo`: fed the IMU increments of a history
@@ -659,11 +719,15 @@ def filter_history(cov, track, model, sources, dtheta, dv, obs, initial_attitude
         ``cov.schedule`` (same step, source and type order).
     initial_attitude : (3, 3)
         The navigated initial ``C_ib`` (:func:`lunarnav.core.strapdown.initial_attitude`).
+    gains : str
+        One of :data:`GAIN_MODES` (as for :func:`montecarlo`); with ``covariance`` the
+        position covariance returned is the covariance analysis'.
 
     Returns
     -------
     AidedSolution
     """
+    shared = _shared_gains(cov, gains)
     run = _prepare(cov, track, model, sources, vertical)
     sched = run.sched
     if obs.value.shape != sched.step.shape or not np.array_equal(obs.step, sched.step):
@@ -674,8 +738,21 @@ def filter_history(cov, track, model, sources, dtheta, dv, obs, initial_attitude
     out_r, out_v, out_P = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3, 3))
     C0 = _apply_attitude_error(initial_attitude, obs.initial_attitude_error)
     _run_history(
-        run, dtheta, dv, obs.value, obs.initial_position, obs.initial_velocity, C0, out_r, out_v, out_P
+        run,
+        dtheta,
+        dv,
+        obs.value,
+        obs.initial_position,
+        obs.initial_velocity,
+        C0,
+        out_r,
+        out_v,
+        out_P,
+        shared,
+        np.zeros(sched.step.size),
     )
+    if shared is not None:
+        out_P[:] = cov.P[:, 0:3, 0:3]
     return AidedSolution(cov.t_cov, out_r, out_v, out_P)
 
 
@@ -694,8 +771,24 @@ def montecarlo(
     block=1,
     keep_observables=False,
     progress=None,
+    gains="own",
+    smooth=False,
 ):
     """Closed-loop filter runs on IMU histories (Monte Carlo check of the covariance analysis).
+
+    Two filters (``gains``, :data:`GAIN_MODES`), on the same IMU and measurement streams:
+
+    * ``own`` (default): the extended Kalman filter -- each history propagates its own
+      covariance and evaluates the measurement Jacobians at its navigated state;
+    * ``covariance``: the linearised Kalman filter about the reference trajectory -- each
+      history still mechanises its own IMU increments, simulates its own measurements,
+      forms its innovations at its navigated state and feeds the estimate back, but the
+      gains, Jacobians and covariance are the covariance analysis' (``store_gains=True``),
+      shared by all histories (:mod:`lunarnav.aiding._gain_filter`); its NEES uses that
+      shared covariance. The two differ at second order in the navigation error ``e``
+      (gains differ by a relative ``O(|e| / range)``, corrections by ``O(sigma |e| /
+      range)``) and the second costs no per-history covariance propagation (several times
+      faster, ``benchmarks/aiding.py``).
 
     Parameters
     ----------
@@ -721,11 +814,22 @@ def montecarlo(
     progress : object with an ``add(n)`` method, or None
         Called as ``progress.add(1)`` after each history's filter run, from the worker
         threads (so it must be thread-safe), e.g. :class:`lunarnav.study.progress.Progress`.
+    gains : str
+        One of :data:`GAIN_MODES` (above).
+    smooth : bool
+        Also the fixed-interval RTS-smoothed solution of every history
+        (``MonteCarlo.smoothed_position_error``; :func:`lunarnav.aiding.smoother.feedback_smooth`,
+        whose smoother gains are computed once from the covariance analysis). Gains mode
+        ``covariance`` only: the extended filter's smoother would need every history's own
+        covariance at every sample.
 
     Returns
     -------
     MonteCarlo
     """
+    shared = _shared_gains(cov, gains)
+    if smooth and shared is None:
+        raise ValueError("montecarlo: smooth=True needs gains='covariance' (the smoother gains are shared)")
     model = _imu.resolve_imu(model)
     clock = DEFAULT_CLOCK if clock is None else clock
     histories = np.atleast_1d(np.asarray(histories, np.int64))
@@ -737,9 +841,15 @@ def montecarlo(
     out_P = np.zeros((n_hist, dec.size, 3, 3))
     kept = [None] * n_hist
     inc = increments or (lambda h: _sample_increments(track, model, master_seed, h))
+    m = run.sched.step.size
+    if smooth:
+        sg = _smoother.feedback_gains(cov, run.dyn)
+        out_sr = np.zeros((n_hist, dec.size, 3))
+        out_sv = np.zeros((n_hist, dec.size, 3))
 
     def one(i, dth, dvm, C0):
         obs = _observables(run, clock, master_seed, histories[i])
+        res = np.zeros(m)
         C0 = _apply_attitude_error(C0, obs.initial_attitude_error)
         _run_history(
             run,
@@ -752,7 +862,11 @@ def montecarlo(
             out_r[i],
             out_v[i],
             out_P[i],
+            shared,
+            res,
         )
+        if smooth:
+            _smoother.feedback_smooth(sg, res, run.truth.Cni[dec], out_r[i], out_v[i], out_sr[i], out_sv[i])
         if keep_observables:
             kept[i] = obs
         if progress is not None:
@@ -770,6 +884,8 @@ def montecarlo(
     with ThreadPoolExecutor(max_workers=n_threads) as pool:
         for f in [pool.submit(chunk, a) for a in range(0, n_hist, block)]:
             f.result()
+    if shared is not None:
+        out_P[:] = cov.P[None, :, 0:3, 0:3]
     Ph = np.einsum("nij,hnjk,nlk->hnil", cov.C_ni[:, :2], out_P, cov.C_ni[:, :2])
     e = out_r[:, :, :2]
     with np.errstate(all="ignore"):
@@ -780,7 +896,17 @@ def montecarlo(
         )
         inv = inv / np.where(ok, det, np.nan)[..., None, None]
         nees = np.einsum("hni,hnij,hnj->hn", e, inv, e)
-    return MonteCarlo(histories, cov.t_cov, out_r, out_v, nees, tuple(kept) if keep_observables else None)
+    return MonteCarlo(
+        histories,
+        cov.t_cov,
+        out_r,
+        out_v,
+        nees,
+        tuple(kept) if keep_observables else None,
+        gains,
+        out_sr if smooth else None,
+        out_sv if smooth else None,
+    )
 
 
 def nees_band(n_hist, dof=2, level=0.95):

@@ -30,17 +30,43 @@ built densely from the same :class:`lunarnav.aiding._kalman.Dynamics`; a state r
 ``k+1`` (redrawn from its prior) zeroes its row of ``F`` (the new value is independent of
 the past), and ``P_k+1|k`` is the covariance after propagation and resets, before the
 updates at ``k+1``.
+
+**Closed-loop histories (feedback form).** A Monte Carlo history's filter feeds every
+estimate back into its navigated state, so its error estimate after each epoch is zero
+and the predicted one too; what it keeps is the correction ``c_k = sum_rows K_row res_row``
+applied at each epoch. Writing ``delta_k`` for the smoothed estimate of the error of the
+navigated (post-feedback) state at sample ``k``, the RTS recursion above becomes
+(:func:`feedback_rts`)::
+
+    delta_N = 0,     delta_k = A_k (delta_k+1 + c_k+1),     A_k = P_k|k F_k^T P_k+1|k^+
+
+and the smoothed solution is the navigated state minus ``delta_k``. In the Monte Carlo's
+linearised (shared-gain) mode ``A_k`` and ``K`` are the covariance analysis', the same for
+every history: :func:`feedback_gains` composes them once, per output interval, into
+``M_j`` and one vector ``W_row`` per scheduled row, so each history's backward pass
+(:func:`feedback_smooth`) costs ``d`` per row plus ``d^2`` per output sample.
 """
 
 from __future__ import annotations
+
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
 
 from lunarnav.aiding import _kalman
 from lunarnav.core import lincov as _lincov
+from lunarnav.core.constants import OMEGA_MOON
 
-__all__ = ["rts", "smoothed_covariance"]
+__all__ = ["FeedbackGains", "feedback_gains", "feedback_rts", "feedback_smooth", "rts", "smoothed_covariance"]
+
+#: The shared smoother gains of a closed-loop history in the linearised (shared-gain) filter
+#: (:func:`feedback_gains`): ``dec`` (n_dec,) int64 output samples, ``M`` (n_dec, d, d) the
+#: product ``A_dec[j] ... A_dec[j+1]-1`` of the RTS gains over output interval ``j`` (to the
+#: last sample for the last), ``W`` (m, d) per scheduled row ``A_dec[j] ... A_step-1 K_row``
+#: (zero for rows at or before the first output sample), ``step`` (m,) int64, ``omega``
+#: [rad/s] the Moon's rate (velocity output map).
+FeedbackGains = namedtuple("FeedbackGains", "dec M W step omega")
 
 #: Relative eigenvalue cutoff of the pseudo-inverse of the (correlation-scaled) predicted
 #: covariance: directions below it carry no information.
@@ -254,3 +280,194 @@ def smoothed_covariance(aided, dyn, Cni, omega):
         P_s,
     )
     return np.sqrt(np.maximum(var_s, 0.0)), P_s
+
+
+def feedback_rts(P_f, P_p, F, corrections):
+    """RTS smoother of a closed-loop (feedback) filter over stored arrays (module docstring).
+
+    Parameters
+    ----------
+    P_f : (n, d, d)
+        Filtered covariances ``P_k|k``.
+    P_p : (n, d, d)
+        Predicted covariances ``P_k|k-1`` (row 0 unused).
+    F : (n - 1, d, d)
+        Transitions.
+    corrections : (n, d)
+        The correction ``c_k`` the filter fed back at sample ``k`` (the navigated state
+        moved by ``-c_k``; zero where no measurement; row 0 unused).
+
+    Returns
+    -------
+    (n, d)
+        ``delta_k``: the smoothed estimate of the navigated state's error at every sample
+        (smoothed state = navigated state - ``delta_k``); zero at the last sample.
+    """
+    P_f = np.asarray(P_f, float)
+    P_p = np.asarray(P_p, float)
+    F = np.asarray(F, float)
+    c = np.asarray(corrections, float)
+    n, d = c.shape
+    out = np.zeros((n, d))
+    for k in range(n - 2, -1, -1):
+        A = P_f[k] @ F[k].T @ _pinv_sym(P_p[k + 1])
+        out[k] = A @ (out[k + 1] + c[k + 1])
+    return out
+
+
+@njit(cache=True)
+def _feedback_kernel(dyn, resets, Pck, dec, rows, gains, M, W):
+    """Shared smoother gains (:data:`FeedbackGains`) over the checkpoints ``Pck`` (n_dec, d, d)."""
+    A = dyn[0]
+    reset_step, reset_state, reset_sigma = resets
+    m_step, m_hn, m_idx, m_val, m_R, m_ok = rows
+    n_steps = A.shape[0]
+    d = Pck.shape[1]
+    n_dec = dec.shape[0]
+    seg_max = 1
+    for j in range(n_dec - 1):
+        seg_max = max(seg_max, dec[j + 1] - dec[j])
+    seg_max = max(seg_max, n_steps - dec[n_dec - 1])
+    Pf = np.empty((seg_max + 1, d, d))
+    Pp = np.empty((seg_max + 1, d, d))
+    Y = np.empty((9, d))
+    Pn = np.empty((9, 9))
+    PhT = np.empty(d)
+    K = np.empty(d)
+    Mh = np.empty(d)
+    F = np.empty((d, d))
+    no_est = np.empty(0)
+    for jseg in range(n_dec):
+        k0 = dec[jseg]
+        k1 = dec[jseg + 1] if jseg + 1 < n_dec else n_steps
+        P = Pck[jseg].copy()
+        Pf[0] = P
+        mi = np.searchsorted(m_step, k0 + 1)
+        ri = np.searchsorted(reset_step, k0 + 1)
+        r_at = np.empty(max(k1 - k0, 1), np.int64)
+        for k in range(k0, k1):
+            r_at[k - k0] = ri
+            _kalman.propagate(
+                P, A[k], dyn[1][k], dyn[2][k], dyn[3], dyn[4], dyn[5], dyn[6], dyn[7], dyn[8], Y, Pn
+            )
+            ri = _kalman.reset_states(P, k + 1, reset_step, reset_state, reset_sigma, ri, no_est)
+            Pp[k + 1 - k0] = P
+            while mi < m_step.shape[0] and m_step[mi] == k + 1:
+                if m_ok[mi]:
+                    _kalman.joseph_update(P, m_hn[mi], m_idx[mi], m_val[mi], m_R[mi], PhT, K, Mh)
+                mi += 1
+            Pf[k + 1 - k0] = P
+        # forward products T = A_k0 ... A_k, and W_row = T K_row for the rows at k + 1
+        T = np.eye(d)
+        mi = np.searchsorted(m_step, k0 + 1)
+        for k in range(k0, k1):
+            _transition(dyn, k, reset_step, reset_state, r_at[k - k0], F)
+            Ak = Pf[k - k0] @ np.ascontiguousarray(F.T) @ _pinv_sym(Pp[k + 1 - k0])
+            T = T @ Ak
+            while mi < m_step.shape[0] and m_step[mi] == k + 1:
+                if m_ok[mi]:
+                    W[mi] = T @ gains[mi]
+                mi += 1
+        M[jseg] = T
+    return 0
+
+
+def feedback_gains(aided, dyn):
+    """The smoother gains of the linearised closed-loop filter, once for every history.
+
+    Parameters
+    ----------
+    aided : lunarnav.aiding.covariance.AidedCovariance
+        With its gains (``store_gains=True``) and checkpoints.
+    dyn : lunarnav.aiding._kalman.Dynamics
+        The dynamics it ran with.
+
+    Returns
+    -------
+    FeedbackGains
+    """
+    if aided.gains is None:
+        raise ValueError("feedback_gains: needs the covariance analysis' gains (store_gains=True)")
+    sched = aided.schedule
+    st = sched.states
+    dec = np.searchsorted(aided.t, aided.t_cov).astype(np.int64)
+    d = st.n_state
+    M = np.zeros((dec.size, d, d))
+    W = np.zeros((sched.step.size, d))
+    _feedback_kernel(
+        dyn,
+        (st.reset_step, st.reset_state, st.reset_sigma),
+        np.ascontiguousarray(aided.P),
+        dec,
+        (sched.step, sched.h_nav, sched.idx, sched.val, sched.R, sched.usable),
+        np.ascontiguousarray(aided.gains, dtype=float),
+        M,
+        W,
+    )
+    return FeedbackGains(dec, M, W, np.asarray(sched.step, np.int64), OMEGA_MOON)
+
+
+@njit(cache=True, nogil=True)
+def _feedback_smooth_kernel(dec, M, W, step, omega, res, Cni, out_r, out_v, out_sr, out_sv):
+    n_dec = dec.shape[0]
+    d = M.shape[1]
+    m = step.shape[0]
+    delta = np.zeros(d)
+    nxt = np.zeros(d)
+    mi = m - 1
+    for j in range(n_dec - 1, -1, -1):
+        k0 = dec[j]
+        for i in range(d):
+            acc = 0.0
+            for l in range(d):
+                acc += M[j, i, l] * delta[l]
+            nxt[i] = acc
+        while mi >= 0 and step[mi] > k0:
+            rr = res[mi]
+            if rr != 0.0:
+                for i in range(d):
+                    nxt[i] += W[mi, i] * rr
+            mi -= 1
+        for i in range(d):
+            delta[i] = nxt[i]
+        # smoothed error = error - delta, output map of the filter (error frame, Moon-relative v)
+        f0 = delta[3] + omega * delta[1]
+        f1 = delta[4] - omega * delta[0]
+        f2 = delta[5]
+        for a in range(3):
+            out_sr[j, a] = out_r[j, a] - (
+                Cni[j, a, 0] * delta[0] + Cni[j, a, 1] * delta[1] + Cni[j, a, 2] * delta[2]
+            )
+            out_sv[j, a] = out_v[j, a] - (Cni[j, a, 0] * f0 + Cni[j, a, 1] * f1 + Cni[j, a, 2] * f2)
+    return 0
+
+
+def feedback_smooth(gains, res, Cni, out_r, out_v, out_sr, out_sv):
+    """One closed-loop history's RTS-smoothed errors at the output samples.
+
+    Parameters
+    ----------
+    gains : FeedbackGains
+        :func:`feedback_gains` of the covariance analysis the history ran on.
+    res : (m,)
+        The history's sequential residuals (:func:`lunarnav.aiding._gain_filter.gain_history`).
+    Cni : (n_dec, 3, 3)
+        Inertial -> error frame at the output samples.
+    out_r, out_v : (n_dec, 3) [m, m/s]
+        The history's filtered position and Moon-relative velocity errors (error frame).
+    out_sr, out_sv : (n_dec, 3) [m, m/s]
+        Outputs: the smoothed ones.
+    """
+    _feedback_smooth_kernel(
+        gains.dec,
+        gains.M,
+        gains.W,
+        gains.step,
+        float(gains.omega),
+        np.ascontiguousarray(res, dtype=float),
+        np.ascontiguousarray(Cni, dtype=float),
+        out_r,
+        out_v,
+        out_sr,
+        out_sv,
+    )

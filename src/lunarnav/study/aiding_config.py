@@ -23,6 +23,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from lunarnav.aiding import measurements as _meas
+from lunarnav.aiding import montecarlo as _montecarlo
 from lunarnav.aiding import rover as _rover
 from lunarnav.aiding import sources as _sources
 from lunarnav.aiding import trades as _trades
@@ -178,6 +179,11 @@ def _check(c, where, scen):
         _ranged(f"{where}.earth.{k}", c["earth"][k], "earth", k)
     mc = c["montecarlo"]
     _integer(f"{where}.montecarlo.histories", mc["histories"], "montecarlo", "histories")
+    if mc["gains"] not in _montecarlo.GAIN_MODES:
+        fail(
+            f"{where}.montecarlo.gains",
+            f"must be one of {', '.join(_montecarlo.GAIN_MODES)}, got {mc['gains']!r}",
+        )
     mc_ok = [
         x for x in c["architectures"] if x in _trades.ARCHITECTURE_KINDS and _trades.ARCHITECTURE_KINDS[x][0]
     ]

@@ -1,0 +1,184 @@
+"""Compiled closed-loop history of the aided filter with the covariance analysis' gains (numba).
+
+The ``gains="covariance"`` mode of :func:`lunarnav.aiding.montecarlo.montecarlo`: the
+linearised Kalman filter about the reference (true) trajectory. Each history mechanises
+its own IMU increments with the strapdown engine's step
+(:func:`lunarnav.core._mechanization.advance`), simulates its own measurements and forms
+its own innovations at its navigated state (the same observation kernels,
+:mod:`lunarnav.aiding._observation_kernels`, as the extended Kalman filter of
+:func:`lunarnav.aiding.montecarlo._filter_history`), and feeds the estimate back -- but the
+gain ``K`` of each scalar row is the covariance analysis' (stored with
+``store_gains=True``), and the innovation's partial prediction ``h x`` of the sequential
+scalar updates uses the covariance analysis' Jacobian ``h`` (at the true state), so ``K``,
+``h`` and ``P`` are shared by every history and no covariance is propagated per history.
+
+The extended filter evaluates ``h`` (and so ``K`` and ``P``) at its navigated state, which
+differs from the true one by the navigation error ``e``: for a range of length ``rho``
+the line of sight turns by ``|e_perp| / rho``, so the two filters' gains differ by a
+relative ``O(|e| / rho)`` and their corrections -- the gain times an innovation of size
+``O(sigma)`` -- by ``O(sigma |e| / rho)``: second order in the navigation error
+(``docs/physics.md``, aided filter).
+"""
+
+import numpy as np
+from numba import njit
+
+from lunarnav.aiding import _observation_kernels as _obs
+from lunarnav.core import _mechanization as _mech
+
+__all__ = ["gain_history"]
+
+
+@njit(cache=True, nogil=True, fastmath=True)
+def gain_history(
+    dth, dvm, truth, rows, h_nav, gains, z, sensor, book, dyn, const, r0, v0, C0, out_r, out_v, res
+):
+    """One closed-loop history with shared gains.
+
+    Parameters
+    ----------
+    dth, dvm : (n_steps, 3) [rad, m/s]
+        Measured IMU increments, body frame.
+    truth, rows, sensor, book, dyn, const
+        The bundles of :mod:`lunarnav.aiding.montecarlo` (``Truth``, ``Rows``, ``Sensor``,
+        ``Bookkeeping``, :class:`lunarnav.aiding._kalman.Dynamics`, ``Constants``).
+    h_nav : (m, 9)
+        The schedule's Jacobian rows on ``[dr_i, dv_i, psi_i]`` (at the true state).
+    gains : (m, n_state)
+        The covariance analysis' gain of every scalar row.
+    z : (m,) [m or m/s]
+        The history's measurements.
+    r0, v0 : (3,) [m, m/s]; C0 : (3, 3)
+        Initial navigated position, velocity (frame ``i``) and attitude ``C_ib``.
+    out_r, out_v : (n_dec, 3) [m, m/s]
+        Outputs: position and Moon-relative velocity error (error frame) at the output samples.
+    res : (m,) [m or m/s]
+        Output: the sequential residual of every row (0 for unusable rows); the epoch's
+        correction is ``sum_rows gains[row] * res[row]`` (what the smoother needs).
+    """
+    r_true, v_true, Cni, dec = truth[0], truth[1], truth[2], truth[3]
+    m_step, m_type, m_idx, m_val, m_ok, r_src, v_src = (
+        rows[0],
+        rows[1],
+        rows[2],
+        rows[3],
+        rows[5],
+        rows[6],
+        rows[7],
+    )
+    Mg, Ma, gm_off = sensor[0], sensor[1], sensor[2]
+    fb_sign, reset_step, reset_state = book[0], book[1], book[2]
+    phi, cpl, dt = dyn[4], dyn[6], dyn[8]
+    gm, omega, radius, surface = const[0], const[1], const[2], const[3]
+    n_steps = dth.shape[0]
+    d = gains.shape[1]
+    nc = cpl.shape[0]
+    no_h = np.empty(0)  # the kernels skip the Jacobian
+    r = r0.copy()
+    v = v0.copy()
+    C = C0.copy()
+    est = np.zeros(d)  # sensor and augmented estimates (state-indexed; nav entries unused)
+    x = np.zeros(d)
+    eg = np.zeros(3)
+    ea = np.zeros(3)
+    n_m = m_step.shape[0]
+    n_r = reset_step.shape[0]
+    mi = 0
+    di = 0
+    ri = 0
+    gx, gy, gz = _mech.gravity(r[0], r[1], r[2], gm)
+    for k in range(n_steps + 1):
+        while ri < n_r and reset_step[ri] == k:
+            est[reset_state[ri]] = 0.0
+            ri += 1
+        if mi < n_m and m_step[mi] == k:
+            for i in range(d):
+                x[i] = 0.0
+            while mi < n_m and m_step[mi] == k:
+                if not m_ok[mi]:
+                    res[mi] = 0.0
+                    mi += 1
+                    continue
+                y = _obs.evaluate(m_type[mi], r, v, C, r_src[mi], v_src[mi], no_h)
+                hx = 0.0
+                for l in range(9):
+                    hx += h_nav[mi, l] * x[l]
+                for e in range(m_idx.shape[1]):
+                    j = m_idx[mi, e]
+                    if j >= 0:
+                        y += m_val[mi, e] * est[j]
+                        hx += m_val[mi, e] * x[j]
+                y -= z[mi]
+                rr = y - hx
+                res[mi] = rr
+                for i in range(d):
+                    x[i] += gains[mi, i] * rr
+                mi += 1
+            for a in range(3):
+                r[a] -= x[a]
+                v[a] -= x[3 + a]
+            e00, e01, e02, e10, e11, e12, e20, e21, e22 = _mech.rodrigues(x[6], x[7], x[8])
+            for j in range(3):
+                c0, c1, c2 = C[0, j], C[1, j], C[2, j]
+                C[0, j] = e00 * c0 + e01 * c1 + e02 * c2
+                C[1, j] = e10 * c0 + e11 * c1 + e12 * c2
+                C[2, j] = e20 * c0 + e21 * c1 + e22 * c2
+            for i in range(9, d):
+                est[i] += fb_sign[i] * x[i]
+            if surface:
+                r[0], r[1], r[2], v[0], v[1], v[2] = _mech.surface(
+                    r[0], r[1], r[2], v[0], v[1], v[2], radius, omega
+                )
+            gx, gy, gz = _mech.gravity(r[0], r[1], r[2], gm)
+        if di < dec.shape[0] and dec[di] == k:
+            e0, e1, e2 = r[0] - r_true[k, 0], r[1] - r_true[k, 1], r[2] - r_true[k, 2]
+            f0 = v[0] - v_true[k, 0] + omega * e1
+            f1 = v[1] - v_true[k, 1] - omega * e0
+            f2 = v[2] - v_true[k, 2]
+            for a in range(3):
+                out_r[di, a] = Cni[k, a, 0] * e0 + Cni[k, a, 1] * e1 + Cni[k, a, 2] * e2
+                out_v[di, a] = Cni[k, a, 0] * f0 + Cni[k, a, 1] * f1 + Cni[k, a, 2] * f2
+            di += 1
+        if k == n_steps:
+            break
+        # ---- compensated increments (as the extended filter)
+        for a in range(3):
+            eg[a] = est[9 + a] * dt
+            ea[a] = est[18 + a] * dt
+        for j in range(6):
+            pj = est[12 + j]
+            if pj != 0.0:
+                for a in range(3):
+                    eg[a] += pj * (
+                        Mg[j, a, 0] * dth[k, 0] + Mg[j, a, 1] * dth[k, 1] + Mg[j, a, 2] * dth[k, 2]
+                    )
+        for j in range(9):
+            pj = est[21 + j]
+            if pj != 0.0:
+                for a in range(3):
+                    ea[a] += pj * (
+                        Ma[j, a, 0] * dvm[k, 0] + Ma[j, a, 1] * dvm[k, 1] + Ma[j, a, 2] * dvm[k, 2]
+                    )
+        if gm_off[0] >= 0:
+            for a in range(3):
+                eg[a] += est[gm_off[0] + a] * dt
+        if gm_off[1] >= 0:
+            for a in range(3):
+                ea[a] += est[gm_off[1] + a] * dt
+        (
+            C[0, 0], C[0, 1], C[0, 2], C[1, 0], C[1, 1], C[1, 2], C[2, 0], C[2, 1], C[2, 2],
+            r[0], r[1], r[2], v[0], v[1], v[2], gx, gy, gz,
+        ) = _mech.advance(
+            C[0, 0], C[0, 1], C[0, 2], C[1, 0], C[1, 1], C[1, 2], C[2, 0], C[2, 1], C[2, 2],
+            r[0], r[1], r[2], v[0], v[1], v[2], gx, gy, gz,
+            dth[k, 0] - eg[0], dth[k, 1] - eg[1], dth[k, 2] - eg[2],
+            dvm[k, 0] - ea[0], dvm[k, 1] - ea[1], dvm[k, 2] - ea[2],
+            dt, gm, omega, radius, surface,
+        )  # fmt: skip
+        for a in range(9, d):
+            f = phi[a - 9]
+            if f != 1.0:
+                est[a] *= f
+        for e in range(nc):
+            est[cpl[e, 0]] += dt * est[cpl[e, 1]]
+    return 0
