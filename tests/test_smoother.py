@@ -7,10 +7,12 @@ import math
 
 import numpy as np
 import pytest
+from scipy.stats import chi2
 
 from lunarnav.aiding import _kalman, smoother
 from lunarnav.aiding import covariance as aiding
 from lunarnav.aiding import measurements as M
+from lunarnav.aiding import montecarlo as mc_
 from lunarnav.aiding import sources as S
 from lunarnav.core import imu, tracks
 from lunarnav.core.constants import OMEGA_MOON
@@ -156,3 +158,134 @@ def test_checkpointed_smoother_equals_the_textbook_recursion(bias_model):
     Mv = np.concatenate([-C @ W, C], axis=2)
     vel = np.sqrt(np.einsum("nij,njk,nik->ni", Mv, Ps[:, :6, :6], Mv))
     np.testing.assert_allclose(ac.smoothed_velocity_sigma[:, :2], vel[:, :2], rtol=1e-7)
+
+
+def test_closed_loop_random_walk_smoothed_equals_batch_least_squares():
+    # a feedback filter: the navigated state is moved by each correction, its error estimate
+    # returns to zero; smoothed state = navigated - delta (smoother.feedback_rts) must be the
+    # batch least-squares estimate of the whole record
+    rng = np.random.default_rng(5)
+    n, q, r, p0 = 150, 0.09, 0.5, 16.0
+    x_true = np.cumsum(np.r_[rng.normal(0, math.sqrt(p0)), rng.normal(0, math.sqrt(q), n - 1)])
+    z = x_true + rng.normal(0, math.sqrt(r), n)
+    nav = np.zeros(n)
+    Pf, Pp, c = np.zeros((n, 1, 1)), np.zeros((n, 1, 1)), np.zeros((n, 1))
+    x, P = 0.0, p0  # navigated state (prior mean 0) and its error covariance
+    for k in range(n):
+        if k:
+            P = P + q
+        Pp[k] = P
+        if k % 3 != 2:  # every third sample has no measurement
+            K = P / (P + r)
+            c[k] = K * (x - z[k])  # innovation at the navigated state: h(nav) - z
+            x, P = x - c[k, 0], (1 - K) * P
+        nav[k], Pf[k] = x, P
+    delta = smoother.feedback_rts(Pf, Pp, np.ones((n - 1, 1, 1)), c)
+    info = np.zeros((n, n))
+    info[0, 0] += 1 / p0
+    i = np.arange(n - 1)
+    info[i, i] += 1 / q
+    info[i + 1, i + 1] += 1 / q
+    info[i, i + 1] -= 1 / q
+    info[i + 1, i] -= 1 / q
+    seen = np.arange(n) % 3 != 2
+    info[np.flatnonzero(seen), np.flatnonzero(seen)] += 1 / r
+    x_batch = np.linalg.solve(info, np.where(seen, z / r, 0.0))
+    np.testing.assert_allclose(nav - delta[:, 0], x_batch, rtol=1e-10, atol=1e-10)
+    assert delta[-1, 0] == 0.0
+
+
+def test_shared_smoother_gains_equal_the_feedback_recursion_over_every_sample():
+    # the composed gains (M per output interval, W per row) against smoother.feedback_rts on
+    # every stored sample: the same smoothed errors for a history of the linearised filter
+    tr, srcs, links = _beacon_case(120.0, interval=7.0)
+    links["beacon"] = dataclasses.replace(
+        links["beacon"], bias_model="message-age", bias_sigma=0.5, bias_growth=0.05, upload_interval=40.0
+    )
+    ac = aiding.covariance(
+        tr, PAPER, srcs, links=links, initial_position_sigma=30.0, decimate_s=20.0, store_gains=True
+    )
+    sched = ac.schedule
+    st = sched.states
+    dyn = aiding.dynamics(tr, PAPER, st, "surface")
+    d, n = st.n_state, tr.t.size
+    Pf, Pp, F = np.zeros((n, d, d)), np.zeros((n, d, d)), np.zeros((n - 1, d, d))
+    P = ac.P[0].copy()
+    Y, Pn, PhT, K, Mh = np.empty((9, d)), np.empty((9, 9)), np.empty(d), np.empty(d), np.empty(d)
+    Pf[0] = P
+    for k in range(n - 1):
+        _kalman.propagate(
+            P,
+            dyn.A[k],
+            dyn.G[k],
+            dyn.B[k],
+            dyn.qin,
+            dyn.phi,
+            dyn.q,
+            dyn.couplings,
+            dyn.q_cross,
+            dyn.dt,
+            Y,
+            Pn,
+        )
+        ri = int(np.searchsorted(st.reset_step, k + 1))
+        _kalman.reset_states(P, k + 1, st.reset_step, st.reset_state, st.reset_sigma, ri, np.empty(0))
+        Pp[k + 1] = P
+        for i in np.flatnonzero((sched.step == k + 1) & sched.usable):
+            _kalman.joseph_update(P, sched.h_nav[i], sched.idx[i], sched.val[i], sched.R[i], PhT, K, Mh)
+        Pf[k + 1] = P
+        smoother._transition(dyn, k, st.reset_step, st.reset_state, ri, F[k])
+    res = np.random.default_rng(1).standard_normal(sched.step.size) * sched.sigma
+    c = np.zeros((n, d))
+    np.add.at(c, sched.step, ac.gains * res[:, None])
+    delta = smoother.feedback_rts(Pf, Pp, F, c)
+    g = smoother.feedback_gains(ac, dyn)
+    dec = np.searchsorted(tr.t, ac.t_cov)
+    Cni = C_ni_along(tr)[dec]
+    er, ev = np.zeros((dec.size, 3)), np.zeros((dec.size, 3))
+    sr, sv = np.zeros((dec.size, 3)), np.zeros((dec.size, 3))
+    smoother.feedback_smooth(g, res, Cni, er, ev, sr, sv)
+    want_r = -np.einsum("nij,nj->ni", Cni, delta[dec, :3])
+    W = np.zeros((3, 3))
+    W[0, 1], W[1, 0] = -OMEGA_MOON, OMEGA_MOON
+    want_v = -np.einsum("nij,nj->ni", Cni, delta[dec, 3:6] - delta[dec, :3] @ W.T)
+    scale = np.abs(want_r).max()
+    np.testing.assert_allclose(sr, want_r, rtol=0, atol=1e-8 * scale)
+    np.testing.assert_allclose(sv, want_v, rtol=0, atol=1e-8 * np.abs(want_v).max())
+    assert np.abs(want_r[0]).max() > 0
+
+
+def test_monte_carlo_smoothed_errors_match_the_smoothed_sigma():
+    # per-history smoothed errors of the linearised filter: their sample std across histories
+    # against the covariance analysis' smoothed sigma, within the chi-square band; equal to
+    # the filtered errors at the last sample
+    tr = tracks.make_track(tracks.preset("circle", duration=1200.0), tracks.time_grid(1200.0, 1.0))
+    srcs = S.relay_sources(tr, S.relay_constellation(8)) + [S.beacon_source(tr, 0.45 * math.pi / 180, 0.0)]
+    srcs = [s for s in srcs if s.visible.any()]
+    links = dict(M.DEFAULT_LINKS)
+    links["beacon"] = dataclasses.replace(links["beacon"], interval=10.0)
+    cov = aiding.covariance(
+        tr,
+        PAPER,
+        srcs,
+        links=links,
+        initial_position_sigma=30.0,
+        store_gains=True,
+        decimate_s=20.0,
+        smooth=True,
+    )
+    n = 100
+    mc = mc_.montecarlo(cov, tr, PAPER, srcs, 11, np.arange(n), gains="covariance", smooth=True)
+    dec = np.searchsorted(cov.t, cov.t_cov)
+    ss = cov.smoothed_position_sigma[dec, :2]
+    fs = cov.position_sigma[dec, :2]
+    assert np.all(ss <= fs * (1 + 1e-9) + 1e-12)
+    np.testing.assert_array_equal(mc.smoothed_position_error[:, -1], mc.position_error[:, -1])
+    np.testing.assert_array_equal(mc.smoothed_velocity_error[:, -1], mc.velocity_error[:, -1])
+    var = mc.smoothed_position_error[:, :, :2].var(axis=0, ddof=0)  # mean zero: n degrees of freedom
+    lo, hi = chi2.ppf([0.025, 0.975], n) / n
+    ratio = var / ss**2
+    inside = (ratio >= lo) & (ratio <= hi)
+    assert inside.mean() >= 0.8, ratio
+    # and the smoother helps: early on the smoothed errors are well below the filtered ones
+    assert np.sqrt(var[1:5]).mean() < 0.75 * mc.position_error[:, 1:5, :2].std(axis=0).mean()
