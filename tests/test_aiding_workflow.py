@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 from conftest import make_workdir, snakemake
 
-from lunarnav.aiding import trades
+from lunarnav.aiding import montecarlo, trades
 from lunarnav.core import tracks
 from lunarnav.io import netcdf, products
 from lunarnav.report import aiding_tables
@@ -316,3 +316,72 @@ def test_sky_geometry_far_side_has_no_dsn_and_relays_are_measured():
         res["imu+earth"].position_sigma, res["imu"].position_sigma, rtol=1e-9, atol=1e-6
     )
     assert res["imu+all"].position_sigma[-1, :2].max() < res["imu"].position_sigma[-1, :2].max()
+
+
+@pytest.fixture(scope="module")
+def smoothed_mc_product(tmp_path_factory):
+    mc_case = {"architectures": ["imu+all"], "tracks": ["circle"], "histories": 4, "gains": "covariance"}
+    p = acfg.resolve_cases(_config(smoother=True, architectures=["imu", "imu+all"], montecarlo=mc_case))["c"]
+    sc = acfg.case_scenario(p)
+    tr = tracks.make_track(sc.track("circle"), sc.time_grid())
+    links, clock = acfg.case_objects(p)
+    srcs = acfg.case_sources(p, tr)
+    res = trades.run(
+        tr,
+        sc.imu,
+        srcs,
+        links,
+        clock,
+        p["architectures"],
+        output_interval_s=60.0,
+        smooth=True,
+        store_gains=["imu+all"],
+    )
+    a = res["imu+all"]
+    mc = montecarlo.montecarlo(
+        a.covariance,
+        tr,
+        sc.imu,
+        a.sources,
+        p["seed"],
+        np.arange(4),
+        clock=clock,
+        gains="covariance",
+        smooth=True,
+    )
+    ds = products.aiding_dataset(res, tr, p, {"imu+all": mc})
+    path = tmp_path_factory.mktemp("aiding-mc") / "circle.nc"
+    netcdf.write_netcdf(ds, path)
+    return path, mc
+
+
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")
+def test_smoothed_monte_carlo_product_is_archived_and_compliant(smoothed_mc_product, tmp_path):
+    from compliance_checker.runner import CheckSuite, ComplianceChecker
+
+    path, mc = smoothed_mc_product
+    ds = netcdf.open_product(path)
+    v = ds["mc_smoothed_position_error"]
+    assert v.dims == ("architecture", "history", "enu", "time")
+    assert v.attrs["units"] == "m" and "RTS-smoothed" in v.attrs["long_name"]
+    i = list(ds["architecture"].values).index("imu+all")
+    np.testing.assert_array_equal(v.values[i], np.transpose(mc.smoothed_position_error, (0, 2, 1)))
+    assert np.all(np.isnan(v.values[1 - i]))  # no Monte Carlo for imu
+    np.testing.assert_array_equal(ds["history"].values, np.arange(4))
+    # the last time: smoothed = filtered
+    last = ds["mc_smoothed_position_error"].values[i, :, :, -1]
+    np.testing.assert_array_equal(last, mc.position_error[:, -1])
+    CheckSuite.load_all_available_checkers()
+    for checker in ("cf:1.11", "acdd:1.3"):
+        out = tmp_path / f"{checker}.json"
+        passed, errors = ComplianceChecker.run_checker(
+            str(path), [checker], 0, "normal", output_filename=str(out), output_format="json"
+        )
+        report = json.loads(out.read_text())[checker]
+        assert not errors
+        if checker == "cf:1.11":
+            assert passed and report["high_count"] == 0 and report["medium_count"] == 0
+        else:  # ACDD: only the CF standard names navigation errors have none of
+            for item in report["high_priorities"]:
+                if item["value"][0] != item["value"][1]:
+                    assert item["msgs"] == ["standard_name"], item

@@ -36,6 +36,17 @@ AIDING_VARIABLES = {
         "Monte Carlo root-mean-square position error (closed-loop filter on replayed "
         "histories) in the true local east/north/up frame",
     ),
+    "mc_smoothed_position_error": (
+        "m",
+        "Monte Carlo position error of each history's fixed-interval RTS-smoothed solution "
+        "(closed-loop linearised filter on replayed histories, smoothed over the whole run) in the "
+        "true local east/north/up frame",
+    ),
+    "mc_smoothed_position_error_rms": (
+        "m",
+        "Monte Carlo root-mean-square position error of the RTS-smoothed solutions in the true "
+        "local east/north/up frame",
+    ),
     "mc_nees_mean": (
         "1",
         "Monte Carlo mean normalised estimation error squared of the horizontal position "
@@ -76,6 +87,43 @@ def _mean_over_finite(x):
         return np.where(cnt > 0, total / cnt, np.nan)
 
 
+def _smoothed_mc(names, mc, smoothed, shape, frame):
+    """The smoothed Monte Carlo variables: per history (architecture, history, enu, time) and RMS."""
+    hist = np.asarray(mc[smoothed[0]].history, np.int64)
+    per = np.full((shape[0], hist.size, shape[1], shape[2]), np.nan)
+    rms = np.full(shape, np.nan)
+    for i, n in enumerate(names):
+        if n in smoothed:
+            if not np.array_equal(mc[n].history, hist):
+                raise ValueError("aiding_dataset: the smoothed Monte Carlo runs must share their histories")
+            e = np.asarray(mc[n].smoothed_position_error, float)
+            per[i] = np.transpose(e, (0, 2, 1))
+            rms[i] = np.sqrt(np.mean(e**2, axis=0)).T
+    comment = (
+        "Each history's closed-loop filter (montecarlo.gains: covariance, the covariance analysis' gains) "
+        "smoothed backwards over the whole run (lunarnav.aiding.smoother.feedback_smooth); equal to "
+        "the filtered error at the last time. NaN for architectures without a smoothed Monte Carlo."
+    )
+    out = {}
+    for key, dims, values in (
+        ("mc_smoothed_position_error", ("architecture", "history", "enu", "time"), per),
+        ("mc_smoothed_position_error_rms", ("architecture", "enu", "time"), rms),
+    ):
+        u, ln = AIDING_VARIABLES[key]
+        out[key] = (
+            dims,
+            values,
+            {
+                "units": u,
+                "long_name": in_frame(ln, frame),
+                "error_frame": frame,
+                "coverage_content_type": "modelResult",
+                "comment": comment,
+            },
+        )
+    return out
+
+
 def aiding_dataset(results, track, params, mc=None, elapsed_s=None, snakemake_job=False, fix3d=None):
     """Aiding trade results of one track: per architecture, the 1-sigma ENU errors along time.
 
@@ -101,7 +149,10 @@ def aiding_dataset(results, track, params, mc=None, elapsed_s=None, snakemake_jo
         time) [m] (NaN where a radio-only epoch has no fix), ``horizontal_3sigma``
         (architecture, time) [m], ``fix`` (architecture, time) flag, and where a Monte Carlo
         ran ``mc_position_error_rms`` (architecture, enu, time) [m], ``mc_nees_mean``
-        (architecture, time) (NaN elsewhere), ``mc_histories`` (architecture); with
+        (architecture, time) (NaN elsewhere), ``mc_histories`` (architecture); where the Monte
+        Carlo was smoothed (``smoother`` with ``montecarlo.gains: covariance``)
+        ``mc_smoothed_position_error`` (architecture, history, enu, time) [m] and
+        ``mc_smoothed_position_error_rms`` (architecture, enu, time) [m]; with
         ``fix3d``, the relay DOPs and satellites in view (time) and the 3-D fix sigmas.
         Every east/north/up quantity is in the track's error frame (attribute
         ``error_frame``: ``enu`` true local east/north/up, ``grid`` on polar tracks).
@@ -272,6 +323,18 @@ def aiding_dataset(results, track, params, mc=None, elapsed_s=None, snakemake_jo
                 "coverage_content_type": "auxiliaryInformation",
             },
         )
+        smoothed = [n for n in names if n in mc and mc[n].smoothed_position_error is not None]
+        if smoothed:
+            data.update(_smoothed_mc(names, mc, smoothed, sig.shape, frame))
+            coords["history"] = (
+                "history",
+                np.asarray(mc[smoothed[0]].history, np.int64),
+                {
+                    "long_name": "Monte Carlo history index (the IMU and measurement streams' key)",
+                    "units": "1",
+                    "coverage_content_type": "coordinate",
+                },
+            )
     if fix3d is not None:
         if not np.array_equal(np.asarray(fix3d.t, float), t):
             raise ValueError("aiding_dataset: fix3d must be on the architectures' output times")
