@@ -364,28 +364,44 @@ def measurement_errors(sched, n_sources, clock, master_seed, history, dt):
         steps = np.unique(sched.step[sel])
         gen = _generator(master_seed, history, n_sources)
         w = gen.standard_normal(2 + 2 * steps.size)
-        b, dr = clock.bias_sigma * w[0], clock.drift_sigma * w[1]
         val_b = np.empty(steps.size)
         val_d = np.empty(steps.size)
-        last = 0
-        for i, s in enumerate(steps):
-            tau = (s - last) * dt
-            if tau > 0:
-                q = clock_process_noise(clock, tau)
-                if q[0] > 0.0 and q[0] * q[2] > q[1] * q[1]:
-                    L = np.linalg.cholesky(np.array([[q[0], q[1]], [q[1], q[2]]]))
-                else:  # a perfect (or white-frequency-only) oscillator: the semidefinite factor
-                    l00 = np.sqrt(max(q[0], 0.0))
-                    l10 = q[1] / l00 if l00 > 0 else 0.0
-                    L = np.array([[l00, 0.0], [l10, np.sqrt(max(q[2] - l10 * l10, 0.0))]])
-                nb, nd = L @ w[2 + 2 * i : 4 + 2 * i]
-                b, dr = b + tau * dr + nb, dr + nd
-            val_b[i], val_d[i] = b, dr
-            last = s
+        # the epochs' two-state noise L_i w_i, with one factor per distinct interval (a stacked
+        # matmul: the same arithmetic as one L @ w per epoch), then the recursion compiled
+        taus = np.diff(steps, prepend=0) * dt
+        uniq, inv = np.unique(taus, return_inverse=True)
+        Ls = np.stack([_clock_factor(clock, tau) for tau in uniq]) if uniq.size else np.zeros((0, 2, 2))
+        nbd = np.matmul(Ls[inv.reshape(-1)], w[2:].reshape(-1, 2, 1))[:, :, 0]
+        _clock_walk(clock.bias_sigma * w[0], clock.drift_sigma * w[1], taus, nbd, val_b, val_d)
         pos = np.searchsorted(steps, sched.step[sel])
         is_rate = sched.idx[sel, 0] == cd
         clk_err[sel] = np.where(is_rate, val_d[pos], val_b[pos])
     return MeasurementErrors(noise, src_err, clk_err)
+
+
+def _clock_factor(clock, tau):
+    """``L`` (2, 2) with ``L L^T`` the clock's process noise over ``tau`` [s] (zeros for ``tau <= 0``)."""
+    if tau <= 0:
+        return np.zeros((2, 2))
+    q = clock_process_noise(clock, tau)
+    if q[0] > 0.0 and q[0] * q[2] > q[1] * q[1]:
+        return np.linalg.cholesky(np.array([[q[0], q[1]], [q[1], q[2]]]))
+    # a perfect (or white-frequency-only) oscillator: the semidefinite factor
+    l00 = np.sqrt(max(q[0], 0.0))
+    l10 = q[1] / l00 if l00 > 0 else 0.0
+    return np.array([[l00, 0.0], [l10, np.sqrt(max(q[2] - l10 * l10, 0.0))]])
+
+
+@njit(cache=True, nogil=True)
+def _clock_walk(b, dr, taus, nbd, val_b, val_d):
+    """The clock's bias and drift at its epochs: ``b <- b + tau dr + n_b``, ``dr <- dr + n_d``."""
+    for i in range(taus.shape[0]):
+        tau = taus[i]
+        if tau > 0:
+            b, dr = b + tau * dr + nbd[i, 0], dr + nbd[i, 1]
+        val_b[i] = b
+        val_d[i] = dr
+    return 0
 
 
 def _generator(master_seed, history, source, process=None):
@@ -425,29 +441,43 @@ def sample_process(state, steps, gen):
     ev_kind = np.concatenate([np.zeros(resets.size, np.int8), np.ones(uniq.size, np.int8)])
     order = np.lexsort((ev_kind, ev_step))
     w = gen.standard_normal(1 + order.size)
-    x = state.initial_sigma * w[0]
-    last = 0
     out = np.empty(uniq.size)
-    phi, q = state.phi, state.q
+    _process_walk(
+        float(state.initial_sigma) * w[0],
+        float(state.sigma),
+        float(state.phi),
+        float(state.q),
+        ev_step[order],
+        ev_kind[order],
+        w,
+        out,
+    )
+    return out[inv]
+
+
+@njit(cache=True, nogil=True)
+def _process_walk(x, sigma, phi, q, ev_step, ev_kind, w, out):
+    """The exact discretisation of :func:`sample_process` over its sorted events."""
+    last = 0
     j = 0
-    for e, o in enumerate(order):
-        s = int(ev_step[o])
-        if ev_kind[o] == 0:
-            x = state.sigma * w[1 + e]
+    for e in range(ev_step.shape[0]):
+        s = ev_step[e]
+        if ev_kind[e] == 0:
+            x = sigma * w[1 + e]
         else:
             n = s - last
             if n > 0:
                 if phi == 1.0:
-                    var = q * n
+                    var = q * np.float64(n)
                     f = 1.0
                 else:
-                    f = phi**n
+                    f = phi ** np.float64(n)
                     var = q * (1.0 - f * f) / (1.0 - phi * phi)
                 x = f * x + np.sqrt(var) * w[1 + e]
             out[j] = x
             j += 1
         last = s
-    return out[inv]
+    return 0
 
 
 def _source_rows(sched, sources):
