@@ -1,19 +1,24 @@
 """Benchmark of the aided filter: covariance analysis per architecture and the closed-loop Monte Carlo.
 
 Run ``python benchmarks/aiding.py`` (options ``--hours``, ``--histories``, ``--threads``,
-``--block``). On the paper's circle track (6 h at 1 Hz, the paper's IMU) with the paper
-case's synthetic sources (DSN at the zenith, 8 relay satellites, a beacon at the start) it
-first prints the closed-loop Monte Carlo of the ``imu+all`` architecture::
+``--block``, ``--gains``, ``--smooth``). On the paper's circle track (6 h at 1 Hz, the paper's
+IMU) with the paper case's synthetic sources (DSN at the zenith, 8 relay satellites, a beacon
+at the start) it first prints the closed-loop Monte Carlo of the ``imu+all`` architecture,
+one line per gains mode (``lunarnav.aiding.montecarlo.GAIN_MODES``: the linearised filter on
+the covariance analysis' gains, then the extended filter)::
 
-    montecarlo architecture=imu+all histories=<n> seconds=<t> block=<b> per_history_cpu_s=<c>
-        peak_rss_mb=<before> -> <after>
+    montecarlo architecture=imu+all gains=<mode> histories=<n> seconds=<t> block=<b>
+        per_history_cpu_s=<c> peak_rss_mb=<before> -> <after>
 
 (IMU data drawn as ``replay`` rebuilds it; drawing included). ``peak_rss_mb`` is the
-process's peak resident set size (``resource.getrusage``) before and after the Monte
-Carlo, measured before the other architectures' analyses raise it: each worker draws
-``--block`` histories' increments just before their filter runs, so the growth depends on
-``threads x block`` and the track length, not on ``--histories``. Then one line per IMU
-architecture::
+process's peak resident set size (``resource.getrusage``) before and after that Monte
+Carlo (a process-wide peak: the second mode's "after" is the larger of the two), measured
+before the other architectures' analyses raise it: each worker draws ``--block`` histories'
+increments just before their filter runs, so the growth depends on ``threads x block`` and
+the track length, not on ``--histories``. With ``--smooth`` the covariance mode also smooths
+every history (:func:`lunarnav.aiding.smoother.feedback_smooth`; the shared smoother gains
+are computed once, timed on their own line ``smoother_gains seconds=<t>``). Then one line per
+IMU architecture::
 
     covariance architecture=<a> states=<n> measurements=<m> seconds=<t>
 
@@ -31,7 +36,7 @@ import time
 import numpy as np
 
 from lunarnav.aiding import covariance as aiding
-from lunarnav.aiding import montecarlo, trades
+from lunarnav.aiding import montecarlo, smoother, trades
 from lunarnav.core import imu, tracks
 from lunarnav.study import aiding_config as acfg
 from lunarnav.study import scenario
@@ -43,6 +48,14 @@ def main(argv=None):
     ap.add_argument("--histories", type=int, default=1000)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--block", type=int, default=1, help="histories a worker draws at once")
+    ap.add_argument(
+        "--gains",
+        nargs="+",
+        default=["covariance", "own"],
+        choices=montecarlo.GAIN_MODES,
+        help="Monte Carlo gains modes to time, in this order",
+    )
+    ap.add_argument("--smooth", action="store_true", help="also smooth every history (covariance mode)")
     args = ap.parse_args(argv)
     config = {
         "scenarios": {"paper": {"tracks": ["circle"], "duration_h": args.hours}},
@@ -58,39 +71,56 @@ def main(argv=None):
     aiding.covariance(short, model, acfg.case_sources(p, short), links=links, clock=clock)  # warm-up: compile
     aiding.covariance(track, model, links=links, clock=clock)  # warm-up: first touch of the 6-h arrays
     s = trades.architecture_sources("imu+all", srcs)
-    montecarlo.montecarlo(
-        aiding.covariance(
-            short, model, acfg.case_sources(p, short), links=links, clock=clock, store_gains=True
-        ),
+    short_cov = aiding.covariance(
         short,
         model,
         acfg.case_sources(p, short),
-        1,
-        [0],
+        links=links,
         clock=clock,
-    )  # warm-up
-    cov = aiding.covariance(track, model, s, links=links, clock=clock, store_gains=True)
-    rss0 = _peak_rss_mb()  # before the Monte Carlo: only one covariance analysis held so far
-    t0 = time.perf_counter()
-    c0 = time.process_time()
-    montecarlo.montecarlo(
-        cov,
-        track,
-        model,
-        s,
-        sc.seed,
-        np.arange(args.histories),
-        clock=clock,
-        n_threads=args.threads,
-        block=args.block,
+        store_gains=True,
+        smooth=args.smooth,
     )
-    dt = time.perf_counter() - t0
-    cpu = (time.process_time() - c0) / args.histories
-    print(
-        f"montecarlo architecture=imu+all histories={args.histories} seconds={dt:.2f} block={args.block} "
-        f"per_history_cpu_s={cpu:.3f} peak_rss_mb={rss0:.1f} -> {_peak_rss_mb():.1f}",
-        flush=True,
-    )
+    for mode in args.gains:  # warm-up (compilation or cache loading)
+        montecarlo.montecarlo(
+            short_cov,
+            short,
+            model,
+            acfg.case_sources(p, short),
+            1,
+            [0],
+            clock=clock,
+            gains=mode,
+            smooth=args.smooth and mode == "covariance",
+        )
+    cov = aiding.covariance(track, model, s, links=links, clock=clock, store_gains=True, smooth=args.smooth)
+    if args.smooth:
+        t0 = time.perf_counter()
+        smoother.feedback_gains(cov, aiding.dynamics(track, model, cov.schedule.states, sc.vertical))
+        print(f"smoother_gains architecture=imu+all seconds={time.perf_counter() - t0:.2f}", flush=True)
+    for mode in args.gains:
+        rss0 = _peak_rss_mb()  # before the Monte Carlo: only one covariance analysis held so far
+        t0 = time.perf_counter()
+        c0 = time.process_time()
+        montecarlo.montecarlo(
+            cov,
+            track,
+            model,
+            s,
+            sc.seed,
+            np.arange(args.histories),
+            clock=clock,
+            n_threads=args.threads,
+            block=args.block,
+            gains=mode,
+            smooth=args.smooth and mode == "covariance",
+        )
+        dt = time.perf_counter() - t0
+        cpu = (time.process_time() - c0) / args.histories
+        print(
+            f"montecarlo architecture=imu+all gains={mode} histories={args.histories} seconds={dt:.2f} "
+            f"block={args.block} per_history_cpu_s={cpu:.4f} peak_rss_mb={rss0:.1f} -> {_peak_rss_mb():.1f}",
+            flush=True,
+        )
 
     for name in trades.ARCHITECTURES:
         if not trades.ARCHITECTURE_KINDS[name][0]:
