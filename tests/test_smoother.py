@@ -118,7 +118,8 @@ def test_checkpointed_smoother_equals_the_textbook_recursion(bias_model):
     n = tr.t.size
     Pf, Pp, F = np.zeros((n, d, d)), np.zeros((n, d, d)), np.zeros((n - 1, d, d))
     P = ac.P[0].copy()  # after the updates at sample 0
-    Y, Pn, PhT, K, Mh = np.empty((9, d)), np.empty((9, 9)), np.empty(d), np.empty(d), np.empty(d)
+    Y, Pn, PhT, K, Mh = np.zeros((9, d)), np.empty((9, 9)), np.zeros(d), np.zeros(d), np.zeros(d)
+    live = _kalman.live_states(ac.P[0], dyn.q, dyn.couplings, st.reset_state)
     Pf[0] = P
     for k in range(n - 1):
         _kalman.propagate(
@@ -134,12 +135,13 @@ def test_checkpointed_smoother_equals_the_textbook_recursion(bias_model):
             dyn.dt,
             Y,
             Pn,
+            live,
         )
         ri = int(np.searchsorted(st.reset_step, k + 1))
         _kalman.reset_states(P, k + 1, st.reset_step, st.reset_state, st.reset_sigma, ri, np.empty(0))
         Pp[k + 1] = P
         for i in np.flatnonzero((sched.step == k + 1) & sched.usable):
-            _kalman.joseph_update(P, sched.h_nav[i], sched.idx[i], sched.val[i], sched.R[i], PhT, K, Mh)
+            _kalman.joseph_update(P, sched.h_nav[i], sched.idx[i], sched.val[i], sched.R[i], PhT, K, Mh, live)
         Pf[k + 1] = P
         smoother._transition(dyn, k, st.reset_step, st.reset_state, ri, F[k])
     assert (st.reset_step.size > 0) == (bias_model == "message-age")
@@ -211,7 +213,8 @@ def test_shared_smoother_gains_equal_the_feedback_recursion_over_every_sample():
     d, n = st.n_state, tr.t.size
     Pf, Pp, F = np.zeros((n, d, d)), np.zeros((n, d, d)), np.zeros((n - 1, d, d))
     P = ac.P[0].copy()
-    Y, Pn, PhT, K, Mh = np.empty((9, d)), np.empty((9, 9)), np.empty(d), np.empty(d), np.empty(d)
+    Y, Pn, PhT, K, Mh = np.zeros((9, d)), np.empty((9, 9)), np.zeros(d), np.zeros(d), np.zeros(d)
+    live = _kalman.live_states(ac.P[0], dyn.q, dyn.couplings, st.reset_state)
     Pf[0] = P
     for k in range(n - 1):
         _kalman.propagate(
@@ -227,12 +230,13 @@ def test_shared_smoother_gains_equal_the_feedback_recursion_over_every_sample():
             dyn.dt,
             Y,
             Pn,
+            live,
         )
         ri = int(np.searchsorted(st.reset_step, k + 1))
         _kalman.reset_states(P, k + 1, st.reset_step, st.reset_state, st.reset_sigma, ri, np.empty(0))
         Pp[k + 1] = P
         for i in np.flatnonzero((sched.step == k + 1) & sched.usable):
-            _kalman.joseph_update(P, sched.h_nav[i], sched.idx[i], sched.val[i], sched.R[i], PhT, K, Mh)
+            _kalman.joseph_update(P, sched.h_nav[i], sched.idx[i], sched.val[i], sched.R[i], PhT, K, Mh, live)
         Pf[k + 1] = P
         smoother._transition(dyn, k, st.reset_step, st.reset_state, ri, F[k])
     res = np.random.default_rng(1).standard_normal(sched.step.size) * sched.sigma
@@ -289,3 +293,44 @@ def test_monte_carlo_smoothed_errors_match_the_smoothed_sigma():
     assert inside.mean() >= 0.8, ratio
     # and the smoother helps: early on the smoothed errors are well below the filtered ones
     assert np.sqrt(var[1:5]).mean() < 0.75 * mc.position_error[:, 1:5, :2].std(axis=0).mean()
+
+
+def test_skipping_the_static_states_changes_no_number():
+    # a zero-sigma sensor term (the paper IMU's gyro and accelerometer non-orthogonality and
+    # misalignment, 3 x 3) keeps a zero row and column of P forever: visiting only the live
+    # states gives the very same covariance as visiting all of them
+    tr, srcs, links = _beacon_case(120.0, interval=3.0)
+    ac = aiding.covariance(tr, PAPER, srcs, links=links, initial_position_sigma=30.0, decimate_s=20.0)
+    sched, st = ac.schedule, ac.schedule.states
+    dyn = aiding.dynamics(tr, PAPER, st, "surface")
+    d = st.n_state
+    live = _kalman.live_states(ac.P0, dyn.q, dyn.couplings, st.reset_state)
+    static = np.setdiff1d(np.arange(d), live)
+    assert static.size == 9 and np.all(np.diag(ac.P0)[static] == 0)
+    out = []
+    for vis in (np.arange(d, dtype=np.int64), live):
+        P = ac.P0.copy()
+        Y, Pn, PhT, K, Mh = np.zeros((9, d)), np.empty((9, 9)), np.zeros(d), np.zeros(d), np.zeros(d)
+        for k in range(tr.t.size - 1):
+            for i in np.flatnonzero((sched.step == k) & sched.usable):
+                _kalman.joseph_update(
+                    P, sched.h_nav[i], sched.idx[i], sched.val[i], sched.R[i], PhT, K, Mh, vis
+                )
+            _kalman.propagate(
+                P,
+                dyn.A[k],
+                dyn.G[k],
+                dyn.B[k],
+                dyn.qin,
+                dyn.phi,
+                dyn.q,
+                dyn.couplings,
+                dyn.q_cross,
+                dyn.dt,
+                Y,
+                Pn,
+                vis,
+            )
+        out.append(P)
+    np.testing.assert_array_equal(out[0], out[1])
+    assert np.all(out[1][static] == 0) and np.all(out[1][:, static] == 0) and out[1][0, 0] > 0

@@ -12,13 +12,21 @@ with ``A_k, B_k, H_k`` the per-step matrices of :func:`lunarnav.core.lincov.step
 errors) and ``Phi_s``/``Q_s`` the slow states' transition and noise of a
 :class:`lunarnav.aiding.states.StateLayout` (diagonal ``phi``, ``q``, plus integrating
 pairs ``x_a += dt x_b`` with cross noise ``q_ab``).
+
+Both steps visit only the *live* states (:func:`live_states`): a slow state with zero
+prior, no driving noise, no reset and no coupling (a sensor term of zero sigma, e.g. the
+paper IMU's non-orthogonality and misalignment, or a range bias of zero sigma) has a zero
+row and column of ``P`` forever, so its entries are left at zero instead of being
+recomputed as sums of zero products -- the same numbers (``tests/test_smoother.py``), a
+quarter to a half fewer operations per step.
 """
 
 from collections import namedtuple
 
+import numpy as np
 from numba import njit
 
-__all__ = ["Dynamics", "joseph_update", "propagate", "reset_states"]
+__all__ = ["Dynamics", "joseph_update", "live_states", "propagate", "reset_states"]
 
 #: Per-run arrays of the propagation (SI): ``A`` (n_steps, 9, 9), ``G`` (n_steps, 9, nd),
 #: ``B`` (n_steps, 9, 6), ``qin`` (6,) ARW/VRW variance per step, ``phi``, ``q`` (n_state - 9,),
@@ -32,19 +40,48 @@ def nav_width(hn):
     return 9 if (hn[6] != 0.0 or hn[7] != 0.0 or hn[8] != 0.0) else 6
 
 
+@njit(cache=True)
+def live_states(P0, q, cpl, reset_state):
+    """Indices (int64) of the states whose row of ``P`` can be nonzero.
+
+    All navigation errors, and every slow state (index ``>= 9``) with a nonzero entry in
+    its row of ``P0``, driving noise ``q > 0``, a reset or an integrating coupling.
+    The work arrays ``Y``, ``PhT``, ``K``, ``Mh`` of :func:`propagate` and
+    :func:`joseph_update` must start zeroed: their entries of the other states are never written.
+    """
+    d = P0.shape[0]
+    keep = np.zeros(d, np.bool_)
+    for i in range(min(9, d)):
+        keep[i] = True
+    for c in range(9, d):
+        if q[c - 9] != 0.0:
+            keep[c] = True
+        for j in range(d):
+            if P0[c, j] != 0.0:
+                keep[c] = True
+    for e in range(cpl.shape[0]):
+        keep[cpl[e, 0]] = True
+        keep[cpl[e, 1]] = True
+    for r in range(reset_state.shape[0]):
+        keep[reset_state[r]] = True
+    return np.flatnonzero(keep).astype(np.int64)
+
+
 @njit(cache=True, inline="always")
-def joseph_update(P, hn, idx, val, R, PhT, K, Mh):
+def joseph_update(P, hn, idx, val, R, PhT, K, Mh, live):
     """One scalar update of ``P`` in place (Joseph form); leaves the gain in ``K``.
 
     ``P <- (I - K h) P (I - K h)^T + K R K^T``, ``K = P h^T / (h P h^T + R)`` with ``h`` =
     ``hn`` (9,) on ``[dr, dv, psi]`` plus ``val[q]`` at state ``idx[q]`` (``idx < 0``
-    unused). ``PhT``, ``Mh`` (n_state,) are work arrays. Rows without attitude entries
-    (all radio rows) skip the three zero ``psi`` columns (:func:`nav_width`).
+    unused). ``PhT``, ``K``, ``Mh`` (n_state,) are work arrays (zeroed once). Rows without
+    attitude entries (all radio rows) skip the three zero ``psi`` columns (:func:`nav_width`);
+    only the ``live`` states (:func:`live_states`) are visited.
     """
-    d = P.shape[0]
+    nl = live.shape[0]
     ne = idx.shape[0]
     nh = nav_width(hn)
-    for i in range(d):
+    for ii in range(nl):
+        i = live[ii]
         acc = 0.0
         for l in range(nh):
             acc += P[i, l] * hn[l]
@@ -60,14 +97,18 @@ def joseph_update(P, hn, idx, val, R, PhT, K, Mh):
         j = idx[q]
         if j >= 0:
             s += val[q] * PhT[j]
-    for i in range(d):
+    for ii in range(nl):
+        i = live[ii]
         K[i] = PhT[i] / s
     # (I - K h) P
-    for i in range(d):
-        for j in range(d):
+    for ii in range(nl):
+        i = live[ii]
+        for jj in range(nl):
+            j = live[jj]
             P[i, j] -= K[i] * PhT[j]
     # ... (I - K h)^T + K R K^T
-    for i in range(d):
+    for ii in range(nl):
+        i = live[ii]
         acc = 0.0
         for l in range(nh):
             acc += P[i, l] * hn[l]
@@ -76,29 +117,34 @@ def joseph_update(P, hn, idx, val, R, PhT, K, Mh):
             if j >= 0:
                 acc += P[i, j] * val[q]
         Mh[i] = acc
-    for i in range(d):
-        for j in range(d):
+    for ii in range(nl):
+        i = live[ii]
+        for jj in range(nl):
+            j = live[jj]
             P[i, j] += -Mh[i] * K[j] + R * K[i] * K[j]
-    for i in range(d):
-        for j in range(i + 1, d):
+    for ii in range(nl):
+        i = live[ii]
+        for jj in range(ii + 1, nl):
+            j = live[jj]
             a = 0.5 * (P[i, j] + P[j, i])
             P[i, j] = a
             P[j, i] = a
 
 
 @njit(cache=True, inline="always")
-def propagate(P, A, G, B, qin, phi, q, cpl, qx, dt, Y, Pn):
+def propagate(P, A, G, B, qin, phi, q, cpl, qx, dt, Y, Pn, live):
     """``P <- F P F^T + Q`` for one step (module docstring), in place.
 
-    ``A`` (9, 9), ``G`` (9, nd), ``B`` (9, 6) of this step; ``Y`` (9, n_state) and ``Pn``
-    (9, 9) are work arrays.
+    ``A`` (9, 9), ``G`` (9, nd), ``B`` (9, 6) of this step; ``Y`` (9, n_state) (zeroed once)
+    and ``Pn`` (9, 9) are work arrays; only the ``live`` states (:func:`live_states`) are visited.
     """
-    d = P.shape[0]
+    nl = live.shape[0]
     nd = G.shape[1]
     nc = cpl.shape[0]
     # Y = [A G] P[:9+nd]
     for i in range(9):
-        for j in range(d):
+        for jj in range(nl):
+            j = live[jj]
             acc = 0.0
             for l in range(9):
                 acc += A[i, l] * P[l, j]
@@ -117,7 +163,8 @@ def propagate(P, A, G, B, qin, phi, q, cpl, qx, dt, Y, Pn):
             Pn[i, j] = acc
             Pn[j, i] = acc
     for i in range(9):
-        for c in range(9, d):
+        for cc in range(9, nl):
+            c = live[cc]
             acc = phi[c - 9] * Y[i, c]
             for e in range(nc):
                 if cpl[e, 0] == c:
@@ -125,25 +172,30 @@ def propagate(P, A, G, B, qin, phi, q, cpl, qx, dt, Y, Pn):
             P[i, c] = acc
             P[c, i] = acc
     # slow block: Phi_s P_ss Phi_s^T + Q_s
-    for a in range(9, d):
+    for aa in range(9, nl):
+        a = live[aa]
         f = phi[a - 9]
         if f != 1.0:
-            for j in range(9, d):
-                P[a, j] *= f
+            for jj in range(9, nl):
+                P[a, live[jj]] *= f
     for e in range(nc):
         a, b = cpl[e, 0], cpl[e, 1]
-        for j in range(9, d):
+        for jj in range(9, nl):
+            j = live[jj]
             P[a, j] += dt * P[b, j]
-    for a in range(9, d):
+    for aa in range(9, nl):
+        a = live[aa]
         f = phi[a - 9]
         if f != 1.0:
-            for i in range(9, d):
-                P[i, a] *= f
+            for ii in range(9, nl):
+                P[live[ii], a] *= f
     for e in range(nc):
         a, b = cpl[e, 0], cpl[e, 1]
-        for i in range(9, d):
+        for ii in range(9, nl):
+            i = live[ii]
             P[i, a] += dt * P[i, b]
-    for a in range(9, d):
+    for aa in range(9, nl):
+        a = live[aa]
         P[a, a] += q[a - 9]
     for e in range(nc):
         a, b = cpl[e, 0], cpl[e, 1]

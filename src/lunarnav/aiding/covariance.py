@@ -140,11 +140,12 @@ def _kf_kernel(dyn, resets, P0, Cni, omega, dec, rows, store, var, P_dec, K_out,
     n_steps = A.shape[0]
     d = P0.shape[0]
     P = P0.copy()
-    Y = np.empty((9, d))
+    Y = np.zeros((9, d))
     Pn = np.empty((9, 9))
-    PhT = np.empty(d)
-    K = np.empty(d)
-    Mh = np.empty(d)
+    PhT = np.zeros(d)
+    K = np.zeros(d)
+    Mh = np.zeros(d)
+    live = _kalman.live_states(P0, q, cpl, reset_state)
     Co = np.zeros((9, 9))
     Mo = np.empty((9, 9))
     no_est = np.empty(0)
@@ -158,7 +159,7 @@ def _kf_kernel(dyn, resets, P0, Cni, omega, dec, rows, store, var, P_dec, K_out,
         # ---- measurement updates at sample k (sequential scalars, Joseph form)
         while mi < n_m and m_step[mi] == k:
             if m_ok[mi]:
-                _kalman.joseph_update(P, m_hn[mi], m_idx[mi], m_val[mi], m_R[mi], PhT, K, Mh)
+                _kalman.joseph_update(P, m_hn[mi], m_idx[mi], m_val[mi], m_R[mi], PhT, K, Mh, live)
                 if store:
                     for i in range(d):
                         K_out[mi, i] = K[i]
@@ -174,7 +175,7 @@ def _kf_kernel(dyn, resets, P0, Cni, omega, dec, rows, store, var, P_dec, K_out,
             di += 1
         if k == n_steps:
             break
-        _kalman.propagate(P, A[k], G[k], B[k], qin, phi, q, cpl, qx, dt, Y, Pn)
+        _kalman.propagate(P, A[k], G[k], B[k], qin, phi, q, cpl, qx, dt, Y, Pn, live)
     return 0
 
 

@@ -159,11 +159,12 @@ def _filter_history(dth, dvm, truth, rows, z, sensor, book, dyn, const, r0, v0, 
     d = P0.shape[0]
     nc = cpl.shape[0]
     P = P0.copy()
-    Y = np.empty((9, d))
+    Y = np.zeros((9, d))
     Pn = np.empty((9, 9))
-    PhT = np.empty(d)
-    K = np.empty(d)
-    Mh = np.empty(d)
+    PhT = np.zeros(d)
+    K = np.zeros(d)
+    Mh = np.zeros(d)
+    live = _kalman.live_states(P0, q, cpl, reset_state)
     hn = np.empty(9)
     r = r0.copy()
     v = v0.copy()
@@ -201,7 +202,7 @@ def _filter_history(dth, dvm, truth, rows, z, sensor, book, dyn, const, r0, v0, 
                     if j >= 0:
                         hx += m_val[mi, e] * x[j]
                 res = y - hx
-                _kalman.joseph_update(P, hn, m_idx[mi], m_val[mi], m_R[mi], PhT, K, Mh)
+                _kalman.joseph_update(P, hn, m_idx[mi], m_val[mi], m_R[mi], PhT, K, Mh, live)
                 for i in range(d):
                     x[i] += K[i] * res
                 mi += 1
@@ -277,7 +278,7 @@ def _filter_history(dth, dvm, truth, rows, z, sensor, book, dyn, const, r0, v0, 
                 est[a] *= f
         for e in range(nc):
             est[cpl[e, 0]] += dt * est[cpl[e, 1]]
-        _kalman.propagate(P, A[k], G[k], B[k], qin, phi, q, cpl, qx, dt, Y, Pn)
+        _kalman.propagate(P, A[k], G[k], B[k], qin, phi, q, cpl, qx, dt, Y, Pn, live)
     return 0
 
 

@@ -184,11 +184,12 @@ def _smooth_kernel(dyn, resets, Pck, dec, rows, Cni, omega, var_s, P_s_dec):
     seg_max = max(seg_max, n_steps - dec[n_dec - 1])
     Pf = np.empty((seg_max + 1, d, d))
     Pp = np.empty((seg_max + 1, d, d))
-    Y = np.empty((9, d))
+    Y = np.zeros((9, d))
     Pn = np.empty((9, 9))
-    PhT = np.empty(d)
-    K = np.empty(d)
-    Mh = np.empty(d)
+    PhT = np.zeros(d)
+    K = np.zeros(d)
+    Mh = np.zeros(d)
+    live = _kalman.live_states(Pck[0], dyn[5], dyn[6], reset_state)
     F = np.empty((d, d))
     Co = np.zeros((9, 9))
     Mo = np.empty((9, 9))
@@ -204,13 +205,13 @@ def _smooth_kernel(dyn, resets, Pck, dec, rows, Cni, omega, var_s, P_s_dec):
         ri = np.searchsorted(reset_step, k0 + 1)
         for k in range(k0, k1):
             _kalman.propagate(
-                P, A[k], dyn[1][k], dyn[2][k], dyn[3], dyn[4], dyn[5], dyn[6], dyn[7], dyn[8], Y, Pn
+                P, A[k], dyn[1][k], dyn[2][k], dyn[3], dyn[4], dyn[5], dyn[6], dyn[7], dyn[8], Y, Pn, live
             )
             ri = _kalman.reset_states(P, k + 1, reset_step, reset_state, reset_sigma, ri, no_est)
             Pp[k + 1 - k0] = P
             while mi < m_step.shape[0] and m_step[mi] == k + 1:
                 if m_ok[mi]:
-                    _kalman.joseph_update(P, m_hn[mi], m_idx[mi], m_val[mi], m_R[mi], PhT, K, Mh)
+                    _kalman.joseph_update(P, m_hn[mi], m_idx[mi], m_val[mi], m_R[mi], PhT, K, Mh, live)
                 mi += 1
             Pf[k + 1 - k0] = P
         if jseg == n_dec - 1:
@@ -330,11 +331,12 @@ def _feedback_kernel(dyn, resets, Pck, dec, rows, gains, M, W):
     seg_max = max(seg_max, n_steps - dec[n_dec - 1])
     Pf = np.empty((seg_max + 1, d, d))
     Pp = np.empty((seg_max + 1, d, d))
-    Y = np.empty((9, d))
+    Y = np.zeros((9, d))
     Pn = np.empty((9, 9))
-    PhT = np.empty(d)
-    K = np.empty(d)
-    Mh = np.empty(d)
+    PhT = np.zeros(d)
+    K = np.zeros(d)
+    Mh = np.zeros(d)
+    live = _kalman.live_states(Pck[0], dyn[5], dyn[6], reset_state)
     F = np.empty((d, d))
     no_est = np.empty(0)
     for jseg in range(n_dec):
@@ -348,13 +350,13 @@ def _feedback_kernel(dyn, resets, Pck, dec, rows, gains, M, W):
         for k in range(k0, k1):
             r_at[k - k0] = ri
             _kalman.propagate(
-                P, A[k], dyn[1][k], dyn[2][k], dyn[3], dyn[4], dyn[5], dyn[6], dyn[7], dyn[8], Y, Pn
+                P, A[k], dyn[1][k], dyn[2][k], dyn[3], dyn[4], dyn[5], dyn[6], dyn[7], dyn[8], Y, Pn, live
             )
             ri = _kalman.reset_states(P, k + 1, reset_step, reset_state, reset_sigma, ri, no_est)
             Pp[k + 1 - k0] = P
             while mi < m_step.shape[0] and m_step[mi] == k + 1:
                 if m_ok[mi]:
-                    _kalman.joseph_update(P, m_hn[mi], m_idx[mi], m_val[mi], m_R[mi], PhT, K, Mh)
+                    _kalman.joseph_update(P, m_hn[mi], m_idx[mi], m_val[mi], m_R[mi], PhT, K, Mh, live)
                 mi += 1
             Pf[k + 1 - k0] = P
         # forward products T = A_k0 ... A_k, and W_row = T K_row for the rows at k + 1
