@@ -204,7 +204,9 @@ def test_mean_over_finite_is_nanmean_without_the_warning():
 
 
 @pytest.mark.slow
-def test_workflow_aiding_case_with_monte_carlo(tmp_path):
+@pytest.mark.parametrize("gains", ["own", "covariance"])
+def test_workflow_aiding_case_with_monte_carlo(tmp_path, gains):
+    # gains "covariance" with the smoother: the per-history smoothed errors are archived
     config = {
         "seed": 3,
         "epoch": "2006-05-01T00:00:00Z",
@@ -217,7 +219,13 @@ def test_workflow_aiding_case_with_monte_carlo(tmp_path):
                 "c": {
                     "scenario": "s",
                     "initial_position_sigma_m": 0,
-                    "montecarlo": {"histories": 100, "architectures": ["imu+all"], "tracks": ["circle"]},
+                    "montecarlo": {
+                        "histories": 100,
+                        "architectures": ["imu+all"],
+                        "tracks": ["circle"],
+                        "gains": gains,
+                    },
+                    "smoother": gains == "covariance",
                 }
             }
         },
@@ -232,6 +240,15 @@ def test_workflow_aiding_case_with_monte_carlo(tmp_path):
     text = (work / "results/aiding/REPORT.md").read_text()
     assert "## c:" in text and "the IMU alone drifts" in text
     assert (work / "results/aiding/c/horizontal_3sigma.png").read_bytes()[:4] == b"\x89PNG"
+    ds = netcdf.open_product(work / "results/aiding/c/circle.nc")
+    assert ("mc_smoothed_position_error" in ds) == (gains == "covariance")
+    if gains == "covariance":
+        i = list(ds["architecture"].values).index("imu+all")
+        sm = ds["mc_smoothed_position_error_rms"].values[i, :2]
+        fi = ds["mc_position_error_rms"].values[i, :2]
+        assert ds["mc_smoothed_position_error"].shape[1] == 100
+        np.testing.assert_array_equal(sm[:, -1], fi[:, -1])
+        assert np.nanmean(sm[:, 1:-1]) < np.nanmean(fi[:, 1:-1])  # the smoother helps
 
 
 def _sweep_config(grid, **extra):

@@ -17,7 +17,7 @@ differs from the true one by the navigation error ``e``: for a range of length `
 the line of sight turns by ``|e_perp| / rho``, so the two filters' gains differ by a
 relative ``O(|e| / rho)`` and their corrections -- the gain times an innovation of size
 ``O(sigma)`` -- by ``O(sigma |e| / rho)``: second order in the navigation error
-(``docs/physics.md``, aided filter).
+(``docs/physics.md#aided-monte-carlo``).
 """
 
 import numpy as np

@@ -25,8 +25,9 @@ linearised about the truth; the Jacobians ``h`` are those of
 :mod:`lunarnav.aiding.measurements`. States with reset steps are redrawn from their prior
 at those samples, before the sample's measurements.
 
-Speed: the recursion costs ``O(9 (9 + n_drive) n_state)`` per step, in numba; about
-0.2-0.4 s for 6 h at 1 Hz with the paper's IMU (``benchmarks/aiding.py``).
+Speed: the recursion costs ``O(9 (9 + n_drive) n_live)`` per step, in numba, over the
+live states only (:func:`lunarnav.aiding._kalman.live_states`: zero-sigma sensor terms are
+skipped); about 0.2-0.4 s for 6 h at 1 Hz with the paper's IMU (``benchmarks/aiding.py``).
 """
 
 import dataclasses

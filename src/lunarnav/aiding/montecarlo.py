@@ -25,6 +25,14 @@ Close to a beacon with a large position prior, or with a single beacon whose cro
 error grows to a sizeable fraction of the range, the linearisation breaks down and the
 EKF becomes overconfident -- the beacon's ``min_range`` keeps the near field out.
 
+With ``gains="covariance"`` (:data:`GAIN_MODES`) the histories run the linearised filter
+about the reference trajectory instead (:mod:`lunarnav.aiding._gain_filter`): the same
+mechanisation, measurements, innovations and feedback, but the covariance analysis' gains
+and covariance, shared by every history -- second order in the navigation error from the
+extended filter, without its per-history covariance propagation; it can also smooth every
+history (``smooth=True``, :func:`lunarnav.aiding.smoother.feedback_smooth`). See
+``docs/physics.md#aided-monte-carlo``.
+
 Random streams: IMU errors and noise as the IMU-only Monte Carlo (:mod:`lunarnav.core.imu`);
 measurement errors from ``SeedSequence(seed, spawn_key=(history, STREAM_MEASUREMENTS, j))``
 (:func:`measurement_errors`); the initial position from ``j = n_sources + 1``.
