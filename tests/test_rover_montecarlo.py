@@ -129,18 +129,22 @@ def test_odometry_and_nhc_monte_carlo_nees_in_band():
     assert lo * 0.8 < np.median(ratio2) < hi * 1.2
 
 
-def test_odometry_nhc_sun_monte_carlo_at_a_daytime_epoch():
+@pytest.mark.parametrize("gains", mc_.GAIN_MODES)
+def test_odometry_nhc_sun_monte_carlo_at_a_daytime_epoch(gains):
     # the paper's circle at 2026-01-08T00:00Z: the Sun is 37 deg up (ephemeris); a 2-deg initial
-    # heading error that only the Sun heading removes
+    # heading error that only the Sun heading removes; both filters of the Monte Carlo (its own
+    # extended filter, and the covariance analysis' gains shared by every history)
     tr = _track("circle", 1800.0)
     spec = sky.SourceSpec(name="sun", kind="sun", mask=-0.5 * math.pi)
     el = sky.sky_geometry(tr, "2026-01-08T00:00:00Z", [spec])["sun"].elevation
     assert el.min() > 30 * DEG
     sens = R.RoverSensors(sensors=("odometry", "nhc", "sun"), sun_elevation=el, sun_interval=120.0)
-    cov = aiding.covariance(tr, NAV, (), rover=sens, decimate_s=60.0, initial_heading_sigma=2 * DEG)
+    cov = aiding.covariance(
+        tr, NAV, (), rover=sens, decimate_s=60.0, initial_heading_sigma=2 * DEG, store_gains=True
+    )
     assert np.any(cov.schedule.mtype == R.TYPE_CODES["sun_heading"])
     n = 60
-    mc = mc_.montecarlo(cov, tr, NAV, (), 23, np.arange(n))
+    mc = mc_.montecarlo(cov, tr, NAV, (), 23, np.arange(n), gains=gains)
     inside, mean = _nees_inside(mc, n)
     assert inside >= 0.8, mean
     # heading error against the filter's heading sigma
@@ -158,19 +162,22 @@ def test_odometry_nhc_sun_monte_carlo_at_a_daytime_epoch():
         (30.0, 0.5, "straight", {"azimuth": math.pi}),
     ],
 )
-def test_sun_heading_update_collapses_the_monte_carlo_heading_error(elevation_deg, sigma_deg, kind, kw):
+@pytest.mark.parametrize("gains", mc_.GAIN_MODES)
+def test_sun_heading_update_collapses_the_monte_carlo_heading_error(
+    elevation_deg, sigma_deg, kind, kw, gains
+):
     # a 1-deg initial attitude error, one Sun heading at t = 0: the heading error across
     # histories has the posterior 1 / sqrt(1/prior^2 + cos(el)^2 / sigma^2) as its std
     tr = _track(kind, 120.0, **kw)
     model = imu.ImuModel(initial_attitude=1.0 * DEG)
     el = np.full(tr.t.size, elevation_deg * DEG)
     sens = R.RoverSensors(sensors=("sun",), sun_sigma=sigma_deg * DEG, sun_elevation=el, sun_interval=120.0)
-    cov = aiding.covariance(tr, model, (), rover=sens, decimate_s=60.0)
+    cov = aiding.covariance(tr, model, (), rover=sens, decimate_s=60.0, store_gains=True)
     s_eff = sigma_deg / math.cos(elevation_deg * DEG)
     post = 1.0 / math.sqrt(1.0 + 1.0 / s_eff**2) * DEG
     assert cov.attitude_sigma[0, 2] == pytest.approx(post, rel=1e-9)
     n = 400
-    mc = mc_.montecarlo(cov, tr, model, (), 5, np.arange(n))
+    mc = mc_.montecarlo(cov, tr, model, (), 5, np.arange(n), gains=gains)
     e = mc.attitude_error[:, 0, 2]
     lo, hi = _chi2_band(n)
     assert lo < np.mean(e**2) / post**2 < hi

@@ -25,8 +25,9 @@ linearised about the truth; the Jacobians ``h`` are those of
 :mod:`lunarnav.aiding.measurements`. States with reset steps are redrawn from their prior
 at those samples, before the sample's measurements.
 
-Speed: the recursion costs ``O(9 (9 + n_drive) n_state)`` per step, in numba; about
-0.2-0.4 s for 6 h at 1 Hz with the paper's IMU (``benchmarks/aiding.py``).
+Speed: the recursion costs ``O(9 (9 + n_drive) n_live)`` per step, in numba, over the
+live states only (:func:`lunarnav.aiding._kalman.live_states`: zero-sigma sensor terms are
+skipped); about 0.2-0.4 s for 6 h at 1 Hz with the paper's IMU (``benchmarks/aiding.py``).
 """
 
 import dataclasses
@@ -140,11 +141,12 @@ def _kf_kernel(dyn, resets, P0, Cni, omega, dec, rows, store, var, P_dec, K_out,
     n_steps = A.shape[0]
     d = P0.shape[0]
     P = P0.copy()
-    Y = np.empty((9, d))
+    Y = np.zeros((9, d))
     Pn = np.empty((9, 9))
-    PhT = np.empty(d)
-    K = np.empty(d)
-    Mh = np.empty(d)
+    PhT = np.zeros(d)
+    K = np.zeros(d)
+    Mh = np.zeros(d)
+    live = _kalman.live_states(P0, q, cpl, reset_state)
     Co = np.zeros((9, 9))
     Mo = np.empty((9, 9))
     no_est = np.empty(0)
@@ -158,7 +160,7 @@ def _kf_kernel(dyn, resets, P0, Cni, omega, dec, rows, store, var, P_dec, K_out,
         # ---- measurement updates at sample k (sequential scalars, Joseph form)
         while mi < n_m and m_step[mi] == k:
             if m_ok[mi]:
-                _kalman.joseph_update(P, m_hn[mi], m_idx[mi], m_val[mi], m_R[mi], PhT, K, Mh)
+                _kalman.joseph_update(P, m_hn[mi], m_idx[mi], m_val[mi], m_R[mi], PhT, K, Mh, live)
                 if store:
                     for i in range(d):
                         K_out[mi, i] = K[i]
@@ -174,7 +176,7 @@ def _kf_kernel(dyn, resets, P0, Cni, omega, dec, rows, store, var, P_dec, K_out,
             di += 1
         if k == n_steps:
             break
-        _kalman.propagate(P, A[k], G[k], B[k], qin, phi, q, cpl, qx, dt, Y, Pn)
+        _kalman.propagate(P, A[k], G[k], B[k], qin, phi, q, cpl, qx, dt, Y, Pn, live)
     return 0
 
 

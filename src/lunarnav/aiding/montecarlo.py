@@ -42,6 +42,14 @@ mean is 0.0 sigma at VRW 0.1 m/s/sqrt(h), 0.6 sigma at 0.3 and several sigma at 
 same numbers shows the same bias, so it is the EKF's, not the kernel's. The covariance
 analysis (linearised about the truth) does not see it.
 
+With ``gains="covariance"`` (:data:`GAIN_MODES`) the histories run the linearised filter
+about the reference trajectory instead (:mod:`lunarnav.aiding._gain_filter`): the same
+mechanisation, measurements, innovations and feedback, but the covariance analysis' gains
+and covariance, shared by every history -- second order in the navigation error from the
+extended filter, without its per-history covariance propagation; it can also smooth every
+history (``smooth=True``, :func:`lunarnav.aiding.smoother.feedback_smooth`). See
+``docs/physics.md#aided-monte-carlo``.
+
 Random streams: IMU errors and noise as the IMU-only Monte Carlo (:mod:`lunarnav.core.imu`);
 measurement errors from ``SeedSequence(seed, spawn_key=(history, STREAM_MEASUREMENTS, j))``
 (:func:`measurement_errors`) with ``j`` (:data:`ROVER_STREAM_OFFSET`):
@@ -65,9 +73,10 @@ import numpy as np
 from numba import njit
 from scipy.special import gammaincinv
 
-from lunarnav.aiding import _kalman
+from lunarnav.aiding import _gain_filter, _kalman
 from lunarnav.aiding import _observation_kernels as _obs
 from lunarnav.aiding import rover as _rover
+from lunarnav.aiding import smoother as _smoother
 from lunarnav.aiding.covariance import dynamics
 from lunarnav.aiding.measurements import DEFAULT_CLOCK, clock_process_noise
 from lunarnav.core import _mechanization as _mech
@@ -79,6 +88,7 @@ from lunarnav.core.navigation_errors import C_ni_along
 from lunarnav.core.strapdown import initial_attitude
 
 __all__ = [
+    "GAIN_MODES",
     "ROVER_STREAM_OFFSET",
     "STREAM_MEASUREMENTS",
     "AidedSolution",
@@ -104,6 +114,13 @@ STREAM_MEASUREMENTS = _imu.OTHER_STREAMS["measurements"]
 #: Rover sensor ``i`` of :data:`lunarnav.aiding.rover.SENSORS` draws from source index
 #: ``n_sources + ROVER_STREAM_OFFSET + i`` (after the clock and the initial errors).
 ROVER_STREAM_OFFSET = 4
+
+#: Where the Monte Carlo's Kalman gains come from (``montecarlo(..., gains=...)``): ``own``, the
+#: extended Kalman filter (each history propagates and updates its own covariance, Jacobians
+#: at its navigated state); ``covariance``, the linearised filter about the reference
+#: trajectory (every history uses the covariance analysis' gains and covariance,
+#: :mod:`lunarnav.aiding._gain_filter`).
+GAIN_MODES = ("own", "covariance")
 
 #: Arrays of one run the kernel reads (all SI, inertial frame ``i``):
 #: ``r_true, v_true`` (n_time, 3), ``Cni`` (n_time, 3, 3) inertial -> error frame,
@@ -144,6 +161,12 @@ class MonteCarlo:
         Navigated attitude error ``psi`` (``C_nav = (I - [psi x]) C_true``) in the same error
         frame: east and north tilt, and the heading error (up, positive clockwise seen from
         above, as :attr:`lunarnav.aiding.covariance.AidedCovariance.attitude_sigma`).
+    gains : str
+        One of :data:`GAIN_MODES`: where the filter's gains came from.
+    smoothed_position_error, smoothed_velocity_error : (n_hist, n_dec, 3) [m, m/s] or None
+        The fixed-interval RTS-smoothed solution of each history (``smooth=True``, gains
+        mode ``covariance``; :func:`lunarnav.aiding.smoother.feedback_smooth`) minus the
+        truth, same frame as ``position_error``.
     """
 
     history: np.ndarray
@@ -153,6 +176,9 @@ class MonteCarlo:
     nees: np.ndarray
     observables: tuple | None = None
     attitude_error: np.ndarray | None = None
+    gains: str = "own"
+    smoothed_position_error: np.ndarray | None = None
+    smoothed_velocity_error: np.ndarray | None = None
 
 
 @njit(cache=True, nogil=True)
@@ -186,11 +212,12 @@ def _filter_history(
     d = P0.shape[0]
     nc = cpl.shape[0]
     P = P0.copy()
-    Y = np.empty((9, d))
+    Y = np.zeros((9, d))
     Pn = np.empty((9, 9))
-    PhT = np.empty(d)
-    K = np.empty(d)
-    Mh = np.empty(d)
+    PhT = np.zeros(d)
+    K = np.zeros(d)
+    Mh = np.zeros(d)
+    live = _kalman.live_states(P0, q, cpl, reset_state)
     hn = np.empty(9)
     vrow = np.empty(m_val.shape[1])
     r = r0.copy()
@@ -235,7 +262,7 @@ def _filter_history(
                     if j >= 0:
                         hx += vr[e] * x[j]
                 res = _obs.wrap(m_type[mi], y - hx)  # angles: to (-pi, pi]
-                _kalman.joseph_update(P, hn, m_idx[mi], vr, m_R[mi], PhT, K, Mh)
+                _kalman.joseph_update(P, hn, m_idx[mi], vr, m_R[mi], PhT, K, Mh, live)
                 for i in range(d):
                     x[i] += K[i] * res
                 mi += 1
@@ -266,14 +293,7 @@ def _filter_history(
                 out_v[di, a] = Cni[k, a, 0] * f0 + Cni[k, a, 1] * f1 + Cni[k, a, 2] * f2
                 for b in range(3):
                     out_P[di, a, b] = P[a, b]
-            # psi_i = -vee(skew(C_nav C_true^T)) (C_nav C_true^T = I - [psi x])
-            p0, p1, p2 = 0.0, 0.0, 0.0
-            for j in range(3):
-                p0 += 0.5 * (C[1, j] * C_true[k, 2, j] - C[2, j] * C_true[k, 1, j])
-                p1 += 0.5 * (C[2, j] * C_true[k, 0, j] - C[0, j] * C_true[k, 2, j])
-                p2 += 0.5 * (C[0, j] * C_true[k, 1, j] - C[1, j] * C_true[k, 0, j])
-            for a in range(3):
-                out_a[di, a] = Cni[k, a, 0] * p0 + Cni[k, a, 1] * p1 + Cni[k, a, 2] * p2
+            _kalman.attitude_error_out(C, C_true[k], Cni[k], out_a[di])
             di += 1
         if k == n_steps:
             break
@@ -319,7 +339,7 @@ def _filter_history(
                 est[a] *= f
         for e in range(nc):
             est[cpl[e, 0]] += dt * est[cpl[e, 1]]
-        _kalman.propagate(P, A[k], G[k], B[k], qin, phi, q, cpl, qx, dt, Y, Pn)
+        _kalman.propagate(P, A[k], G[k], B[k], qin, phi, q, cpl, qx, dt, Y, Pn, live)
     return 0
 
 
@@ -411,24 +431,15 @@ def measurement_errors(sched, n_sources, clock, master_seed, history, dt, rover=
         steps = np.unique(sched.step[sel])
         gen = _generator(master_seed, history, n_sources)
         w = gen.standard_normal(2 + 2 * steps.size)
-        b, dr = clock.bias_sigma * w[0], clock.drift_sigma * w[1]
         val_b = np.empty(steps.size)
         val_d = np.empty(steps.size)
-        last = 0
-        for i, s in enumerate(steps):
-            tau = (s - last) * dt
-            if tau > 0:
-                q = clock_process_noise(clock, tau)
-                if q[0] > 0.0 and q[0] * q[2] > q[1] * q[1]:
-                    L = np.linalg.cholesky(np.array([[q[0], q[1]], [q[1], q[2]]]))
-                else:  # a perfect (or white-frequency-only) oscillator: the semidefinite factor
-                    l00 = np.sqrt(max(q[0], 0.0))
-                    l10 = q[1] / l00 if l00 > 0 else 0.0
-                    L = np.array([[l00, 0.0], [l10, np.sqrt(max(q[2] - l10 * l10, 0.0))]])
-                nb, nd = L @ w[2 + 2 * i : 4 + 2 * i]
-                b, dr = b + tau * dr + nb, dr + nd
-            val_b[i], val_d[i] = b, dr
-            last = s
+        # the epochs' two-state noise L_i w_i, with one factor per distinct interval (a stacked
+        # matmul: the same arithmetic as one L @ w per epoch), then the recursion compiled
+        taus = np.diff(steps, prepend=0) * dt
+        uniq, inv = np.unique(taus, return_inverse=True)
+        Ls = np.stack([_clock_factor(clock, tau) for tau in uniq]) if uniq.size else np.zeros((0, 2, 2))
+        nbd = np.matmul(Ls[inv.reshape(-1)], w[2:].reshape(-1, 2, 1))[:, :, 0]
+        _clock_walk(clock.bias_sigma * w[0], clock.drift_sigma * w[1], taus, nbd, val_b, val_d)
         pos = np.searchsorted(steps, sched.step[sel])
         is_rate = sched.idx[sel, 0] == cd
         clk_err[sel] = np.where(is_rate, val_d[pos], val_b[pos])
@@ -496,6 +507,31 @@ def slip_bursts(rover, t, duration, gen):
     return on.astype(float)
 
 
+def _clock_factor(clock, tau):
+    """``L`` (2, 2) with ``L L^T`` the clock's process noise over ``tau`` [s] (zeros for ``tau <= 0``)."""
+    if tau <= 0:
+        return np.zeros((2, 2))
+    q = clock_process_noise(clock, tau)
+    if q[0] > 0.0 and q[0] * q[2] > q[1] * q[1]:
+        return np.linalg.cholesky(np.array([[q[0], q[1]], [q[1], q[2]]]))
+    # a perfect (or white-frequency-only) oscillator: the semidefinite factor
+    l00 = np.sqrt(max(q[0], 0.0))
+    l10 = q[1] / l00 if l00 > 0 else 0.0
+    return np.array([[l00, 0.0], [l10, np.sqrt(max(q[2] - l10 * l10, 0.0))]])
+
+
+@njit(cache=True, nogil=True)
+def _clock_walk(b, dr, taus, nbd, val_b, val_d):
+    """The clock's bias and drift at its epochs: ``b <- b + tau dr + n_b``, ``dr <- dr + n_d``."""
+    for i in range(taus.shape[0]):
+        tau = taus[i]
+        if tau > 0:
+            b, dr = b + tau * dr + nbd[i, 0], dr + nbd[i, 1]
+        val_b[i] = b
+        val_d[i] = dr
+    return 0
+
+
 def _generator(master_seed, history, source, process=None):
     """``Generator(PCG64(SeedSequence(seed, spawn_key=(history, STREAM_MEASUREMENTS, source[, process]))))``.
 
@@ -533,29 +569,43 @@ def sample_process(state, steps, gen):
     ev_kind = np.concatenate([np.zeros(resets.size, np.int8), np.ones(uniq.size, np.int8)])
     order = np.lexsort((ev_kind, ev_step))
     w = gen.standard_normal(1 + order.size)
-    x = state.initial_sigma * w[0]
-    last = 0
     out = np.empty(uniq.size)
-    phi, q = state.phi, state.q
+    _process_walk(
+        float(state.initial_sigma) * w[0],
+        float(state.sigma),
+        float(state.phi),
+        float(state.q),
+        ev_step[order],
+        ev_kind[order],
+        w,
+        out,
+    )
+    return out[inv]
+
+
+@njit(cache=True, nogil=True)
+def _process_walk(x, sigma, phi, q, ev_step, ev_kind, w, out):
+    """The exact discretisation of :func:`sample_process` over its sorted events."""
+    last = 0
     j = 0
-    for e, o in enumerate(order):
-        s = int(ev_step[o])
-        if ev_kind[o] == 0:
-            x = state.sigma * w[1 + e]
+    for e in range(ev_step.shape[0]):
+        s = ev_step[e]
+        if ev_kind[e] == 0:
+            x = sigma * w[1 + e]
         else:
             n = s - last
             if n > 0:
                 if phi == 1.0:
-                    var = q * n
+                    var = q * np.float64(n)
                     f = 1.0
                 else:
-                    f = phi**n
+                    f = phi ** np.float64(n)
                     var = q * (1.0 - f * f) / (1.0 - phi * phi)
                 x = f * x + np.sqrt(var) * w[1 + e]
             out[j] = x
             j += 1
         last = s
-    return out[inv]
+    return 0
 
 
 def row_parameters(sched, sources, track):
@@ -785,7 +835,31 @@ def _apply_attitude_error(C0, psi):
     return rotvec_to_dcm(-np.asarray(psi, float)) @ C0
 
 
-def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P, out_a):
+def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P, out_a, shared=None, res=None):
+    """One history: the extended filter (``shared`` None) or, with ``shared = (h_nav, gains)``,
+    the linearised filter on the covariance analysis' gains (residuals into ``res`` (m,))."""
+    if shared is not None:
+        _gain_filter.gain_history(
+            np.ascontiguousarray(dth, dtype=float),
+            np.ascontiguousarray(dvm, dtype=float),
+            run.truth,
+            run.rows,
+            shared[0],
+            shared[1],
+            np.ascontiguousarray(z, dtype=float),
+            run.sensor,
+            run.book,
+            run.dyn,
+            run.const,
+            np.ascontiguousarray(r0, dtype=float),
+            np.ascontiguousarray(v0, dtype=float),
+            np.ascontiguousarray(C0, dtype=float),
+            out_r,
+            out_v,
+            out_a,
+            res,
+        )
+        return
     _filter_history(
         np.ascontiguousarray(dth, dtype=float),
         np.ascontiguousarray(dvm, dtype=float),
@@ -807,7 +881,26 @@ def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P, out_a):
     )
 
 
-def filter_history(cov, track, model, sources, dtheta, dv, obs, initial_attitude, vertical="surface"):
+def _shared_gains(cov, gains):
+    """``(h_nav, gains)`` of the covariance analysis for gains mode ``covariance``, None for ``own``."""
+    if gains not in GAIN_MODES:
+        raise ValueError(f"montecarlo: gains must be one of {', '.join(GAIN_MODES)}, got {gains!r}")
+    if gains == "own":
+        return None
+    if cov.gains is None:
+        raise ValueError(
+            "montecarlo: gains='covariance' needs the covariance analysis' gains "
+            "(lunarnav.aiding.covariance.covariance(..., store_gains=True))"
+        )
+    return (
+        np.ascontiguousarray(cov.schedule.h_nav, dtype=float),
+        np.ascontiguousarray(cov.gains, dtype=float),
+    )
+
+
+def filter_history(
+    cov, track, model, sources, dtheta, dv, obs, initial_attitude, vertical="surface", gains="own"
+):
     """Run the aided filter on external IMU increments and observables (one history).
 
     The same compiled filter as :func:`montecarlo`: fed the IMU increments of a history
@@ -824,11 +917,15 @@ def filter_history(cov, track, model, sources, dtheta, dv, obs, initial_attitude
         ``cov.schedule`` (same step, source and type order).
     initial_attitude : (3, 3)
         The navigated initial ``C_ib`` (:func:`lunarnav.core.strapdown.initial_attitude`).
+    gains : str
+        One of :data:`GAIN_MODES` (as for :func:`montecarlo`); with ``covariance`` the
+        position covariance returned is the covariance analysis'.
 
     Returns
     -------
     AidedSolution
     """
+    shared = _shared_gains(cov, gains)
     run = _prepare(cov, track, model, sources, vertical)
     sched = run.sched
     if obs.value.shape != sched.step.shape or not np.array_equal(obs.step, sched.step):
@@ -840,8 +937,22 @@ def filter_history(cov, track, model, sources, dtheta, dv, obs, initial_attitude
     out_a = np.zeros((n, 3))
     C0 = _apply_attitude_error(initial_attitude, obs.initial_attitude_error)
     _run_history(
-        run, dtheta, dv, obs.value, obs.initial_position, obs.initial_velocity, C0, out_r, out_v, out_P, out_a
+        run,
+        dtheta,
+        dv,
+        obs.value,
+        obs.initial_position,
+        obs.initial_velocity,
+        C0,
+        out_r,
+        out_v,
+        out_P,
+        out_a,
+        shared,
+        np.zeros(sched.step.size),
     )
+    if shared is not None:
+        out_P[:] = cov.P[:, 0:3, 0:3]
     return AidedSolution(cov.t_cov, out_r, out_v, out_P, out_a)
 
 
@@ -861,8 +972,24 @@ def montecarlo(
     keep_observables=False,
     progress=None,
     rover=None,
+    gains="own",
+    smooth=False,
 ):
     """Closed-loop filter runs on IMU histories (Monte Carlo check of the covariance analysis).
+
+    Two filters (``gains``, :data:`GAIN_MODES`), on the same IMU and measurement streams:
+
+    * ``own`` (default): the extended Kalman filter -- each history propagates its own
+      covariance and evaluates the measurement Jacobians at its navigated state;
+    * ``covariance``: the linearised Kalman filter about the reference trajectory -- each
+      history still mechanises its own IMU increments, simulates its own measurements,
+      forms its innovations at its navigated state and feeds the estimate back, but the
+      gains, Jacobians and covariance are the covariance analysis' (``store_gains=True``),
+      shared by all histories (:mod:`lunarnav.aiding._gain_filter`); its NEES uses that
+      shared covariance. The two differ at second order in the navigation error ``e``
+      (gains differ by a relative ``O(|e| / range)``, corrections by ``O(sigma |e| /
+      range)``) and the second costs no per-history covariance propagation (several times
+      faster, ``benchmarks/aiding.py``).
 
     Parameters
     ----------
@@ -891,11 +1018,22 @@ def montecarlo(
     rover : lunarnav.aiding.rover.RoverSensors or None
         The rover sensors' truth-only options (odometer slip bursts); the sensors that fly
         and their noise are those of ``cov.schedule``. None: no slip bursts.
+    gains : str
+        One of :data:`GAIN_MODES` (above).
+    smooth : bool
+        Also the fixed-interval RTS-smoothed solution of every history
+        (``MonteCarlo.smoothed_position_error``; :func:`lunarnav.aiding.smoother.feedback_smooth`,
+        whose smoother gains are computed once from the covariance analysis). Gains mode
+        ``covariance`` only: the extended filter's smoother would need every history's own
+        covariance at every sample.
 
     Returns
     -------
     MonteCarlo
     """
+    shared = _shared_gains(cov, gains)
+    if smooth and shared is None:
+        raise ValueError("montecarlo: smooth=True needs gains='covariance' (the smoother gains are shared)")
     model = _imu.resolve_imu(model)
     clock = DEFAULT_CLOCK if clock is None else clock
     histories = np.atleast_1d(np.asarray(histories, np.int64))
@@ -913,9 +1051,15 @@ def montecarlo(
     out_a = np.zeros((n_hist, dec.size, 3))
     kept = [None] * n_hist
     inc = increments or (lambda h: _sample_increments(track, model, master_seed, h))
+    m = run.sched.step.size
+    if smooth:
+        sg = _smoother.feedback_gains(cov, run.dyn)
+        out_sr = np.zeros((n_hist, dec.size, 3))
+        out_sv = np.zeros((n_hist, dec.size, 3))
 
     def one(i, dth, dvm, C0):
         obs = _observables(run, clock, master_seed, histories[i], rover)
+        res = np.zeros(m)
         C0 = _apply_attitude_error(C0, obs.initial_attitude_error)
         _run_history(
             run,
@@ -929,7 +1073,11 @@ def montecarlo(
             out_v[i],
             out_P[i],
             out_a[i],
+            shared,
+            res,
         )
+        if smooth:
+            _smoother.feedback_smooth(sg, res, run.truth.Cni[dec], out_r[i], out_v[i], out_sr[i], out_sv[i])
         if keep_observables:
             kept[i] = obs
         if progress is not None:
@@ -947,6 +1095,8 @@ def montecarlo(
     with ThreadPoolExecutor(max_workers=n_threads) as pool:
         for f in [pool.submit(chunk, a) for a in range(0, n_hist, block)]:
             f.result()
+    if shared is not None:
+        out_P[:] = cov.P[None, :, 0:3, 0:3]
     Ph = np.einsum("nij,hnjk,nlk->hnil", cov.C_ni[:, :2], out_P, cov.C_ni[:, :2])
     e = out_r[:, :, :2]
     with np.errstate(all="ignore"):
@@ -958,7 +1108,16 @@ def montecarlo(
         inv = inv / np.where(ok, det, np.nan)[..., None, None]
         nees = np.einsum("hni,hnij,hnj->hn", e, inv, e)
     return MonteCarlo(
-        histories, cov.t_cov, out_r, out_v, nees, tuple(kept) if keep_observables else None, out_a
+        histories,
+        cov.t_cov,
+        out_r,
+        out_v,
+        nees,
+        tuple(kept) if keep_observables else None,
+        attitude_error=out_a,
+        gains=gains,
+        smoothed_position_error=out_sr if smooth else None,
+        smoothed_velocity_error=out_sv if smooth else None,
     )
 
 
