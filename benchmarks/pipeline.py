@@ -178,6 +178,9 @@ def main(argv=None):
         scenario["archive"] = json.loads(args.archive)
     config = {"seed": 214354, "maxima_histories": 0, "scenarios": {"scale": scenario}, "sweeps": {}}
     (work / "config" / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    # the archive ships the dataset contract (rule archive reads docs/dataset.md)
+    (work / "docs").mkdir()
+    shutil.copy(ROOT / "docs" / "dataset.md", work / "docs" / "dataset.md")
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src") + os.pathsep + os.environ.get("PYTHONPATH", "")}
     load = os.getloadavg()
     print(

@@ -147,6 +147,47 @@ aiding:
     # errors within +-3 sigma, 3 x MC RMS 61.7/121/59 m at 1/3/6 h against the 3-sigma
     # 59.8/123/63.4 m, 100 s; imu+vo+sun 99.7 % in band, 60 s; south pole
     # imu+odometry+nhc+sun 77 % in band, 99.9 % within +-3 sigma, 117 s.
+    # The full grid of the rover's own sensors at the paper's site (covariance analysis): the
+    # IMU alone and with every combination of odometry, the non-holonomic constraint, Sun
+    # heading, star tracker and visual odometry (32 architectures; ZUPT and ZARU need a
+    # track with stops, `stops:` on a track). The default run's rover-paper case is its
+    # six-architecture excerpt.
+    rover-grid:
+      scenario: paper
+      geometry: sky
+      architectures:
+        - imu
+        - imu+odometry
+        - imu+nhc
+        - imu+sun
+        - imu+star
+        - imu+vo
+        - imu+odometry+nhc
+        - imu+odometry+sun
+        - imu+odometry+star
+        - imu+odometry+vo
+        - imu+nhc+sun
+        - imu+nhc+star
+        - imu+nhc+vo
+        - imu+sun+star
+        - imu+sun+vo
+        - imu+star+vo
+        - imu+odometry+nhc+sun
+        - imu+odometry+nhc+star
+        - imu+odometry+nhc+vo
+        - imu+odometry+sun+star
+        - imu+odometry+sun+vo
+        - imu+odometry+star+vo
+        - imu+nhc+sun+star
+        - imu+nhc+sun+vo
+        - imu+nhc+star+vo
+        - imu+sun+star+vo
+        - imu+odometry+nhc+sun+star
+        - imu+odometry+nhc+sun+vo
+        - imu+odometry+nhc+star+vo
+        - imu+odometry+sun+star+vo
+        - imu+nhc+sun+star+vo
+        - imu+odometry+nhc+sun+star+vo
     rover-paper:
       montecarlo: {histories: 100, architectures: [imu+odometry+nhc, imu+vo+sun], tracks: [circle]}
     rover-south-pole:

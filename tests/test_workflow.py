@@ -194,7 +194,9 @@ def test_lint_and_snakefmt():
 
 def test_ci_runs_the_readme_commands():
     readme = (ROOT / "README.md").read_text()
-    test_cmd = "python3.11 -m venv .venv && .venv/bin/pip install '.[test]' && .venv/bin/python -m pytest -q"
+    test_cmd = (
+        "python3.11 -m venv .venv && .venv/bin/pip install '.[test]' && .venv/bin/python -m pytest -q -n auto"
+    )
     run_cmd = "python3.11 -m venv .venv && .venv/bin/pip install . && .venv/bin/snakemake --cores 2"
     assert test_cmd in readme and run_cmd in readme
     ci = (ROOT / ".ci" / "run").read_text()
