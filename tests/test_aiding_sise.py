@@ -176,7 +176,7 @@ def test_constant_model_keeps_the_original_stream():
     link = _link(bias_sigma=10.0)
     sch, err = _errors(tr, [_overhead(tr)], link, 3, seed=9)
     for h in range(3):
-        gen = mc_._generator(9, h, 0)
+        gen = mc_.stream_generator(9, h, 0)
         assert err[h, 0] == 10.0 * gen.standard_normal(1)[0]
 
 

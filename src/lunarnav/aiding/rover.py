@@ -21,7 +21,7 @@ U = not verified, a placeholder):
     rate, last ``odometer_slip_duration`` each, and while one (or more) is active the odometer
     over-reads by ``odometer_slip_fraction`` x the true speed (the wheels turn more than the
     ground goes by). They are part of the Monte Carlo's *truth* only
-    (:func:`lunarnav.aiding.montecarlo.measurement_errors`): the covariance analysis and the
+    (:func:`lunarnav.aiding.measurement_errors.measurement_errors`): the covariance analysis and the
     filter assume white noise, a mis-modelled case, unless ``odometer_slip_in_filter``
     inflates the odometer variance by the bursts' mean square at a random time,
     ``(f v_bx)^2 (1 - exp(-rate duration))`` -- a white stand-in for a correlated, one-sided
