@@ -26,7 +26,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-__all__ = ["Dynamics", "attitude_error_out", "joseph_update", "live_states", "propagate", "reset_states"]
+__all__ = ["Dynamics", "joseph_update", "live_states", "propagate", "reset_states"]
 
 #: Per-run arrays of the propagation (SI): ``A`` (n_steps, 9, 9), ``G`` (n_steps, 9, nd),
 #: ``B`` (n_steps, 9, 6), ``qin`` (6,) ARW/VRW variance per step, ``phi``, ``q`` (n_state - 9,),
@@ -226,23 +226,3 @@ def reset_states(P, k, reset_step, reset_state, reset_sigma, ri, est):
             est[i] = 0.0
         ri += 1
     return ri
-
-
-@njit(cache=True, inline="always")
-def attitude_error_out(C, C_true, Cni, out):
-    """The navigated attitude's error ``psi`` (``C_nav = (I - [psi x]) C_true``, frame ``i``,
-    small-angle part of ``C_nav C_true^T``) rotated into the error frame: ``out = Cni psi``.
-
-    ``C, C_true`` (3, 3) navigated and true ``C_ib``; ``Cni`` (3, 3) inertial -> error frame;
-    ``out`` (3,) [rad] (east and north tilt, heading) -- the closed-loop filters' attitude
-    output (:mod:`lunarnav.aiding.montecarlo`, :mod:`lunarnav.aiding._gain_filter`).
-    """
-    # psi_i = -vee(skew(C_nav C_true^T))
-    p0, p1, p2 = 0.0, 0.0, 0.0
-    for j in range(3):
-        p0 += 0.5 * (C[1, j] * C_true[2, j] - C[2, j] * C_true[1, j])
-        p1 += 0.5 * (C[2, j] * C_true[0, j] - C[0, j] * C_true[2, j])
-        p2 += 0.5 * (C[0, j] * C_true[1, j] - C[1, j] * C_true[0, j])
-    for a in range(3):
-        out[a] = Cni[a, 0] * p0 + Cni[a, 1] * p1 + Cni[a, 2] * p2
-    return 0

@@ -73,6 +73,7 @@ import numpy as np
 from numba import njit
 from scipy.special import gammaincinv
 
+from lunarnav.aiding import _closed_loop as _loop
 from lunarnav.aiding import _gain_filter, _kalman
 from lunarnav.aiding import _observation_kernels as _obs
 from lunarnav.aiding import rover as _rover
@@ -211,7 +212,6 @@ def _filter_history(
     gm, omega, radius, surface = const
     n_steps = dth.shape[0]
     d = P0.shape[0]
-    nc = cpl.shape[0]
     P = P0.copy()
     Y = np.zeros((9, d))
     Pn = np.empty((9, 9))
@@ -267,23 +267,7 @@ def _filter_history(
                 for i in range(d):
                     x[i] += K[i] * res
                 mi += 1
-            # feedback
-            for a in range(3):
-                r[a] -= x[a]
-                v[a] -= x[3 + a]
-            e00, e01, e02, e10, e11, e12, e20, e21, e22 = _mech.rodrigues(x[6], x[7], x[8])
-            for j in range(3):
-                c0, c1, c2 = C[0, j], C[1, j], C[2, j]
-                C[0, j] = e00 * c0 + e01 * c1 + e02 * c2
-                C[1, j] = e10 * c0 + e11 * c1 + e12 * c2
-                C[2, j] = e20 * c0 + e21 * c1 + e22 * c2
-            for i in range(9, d):
-                est[i] += fb_sign[i] * x[i]
-            if surface:
-                r[0], r[1], r[2], v[0], v[1], v[2] = _mech.surface(
-                    r[0], r[1], r[2], v[0], v[1], v[2], radius, omega
-                )
-            gx, gy, gz = _mech.gravity(r[0], r[1], r[2], gm)
+            gx, gy, gz = _loop.feed_back(x, r, v, C, est, fb_sign, surface, radius, omega, gm)
         if di < dec.shape[0] and dec[di] == k:
             e0, e1, e2 = r[0] - r_true[k, 0], r[1] - r_true[k, 1], r[2] - r_true[k, 2]
             f0 = v[0] - v_true[k, 0] + omega * e1
@@ -294,52 +278,15 @@ def _filter_history(
                 out_v[di, a] = Cni[k, a, 0] * f0 + Cni[k, a, 1] * f1 + Cni[k, a, 2] * f2
                 for b in range(3):
                     out_P[di, a, b] = P[a, b]
-            _kalman.attitude_error_out(C, C_true[k], Cni[k], out_a[di])
+            _loop.attitude_error_out(C, C_true[k], Cni[k], out_a[di])
             di += 1
         if k == n_steps:
             break
-        # ---- compensated increments
-        for a in range(3):
-            eg[a] = est[9 + a] * dt
-            ea[a] = est[18 + a] * dt
-        for j in range(6):
-            pj = est[12 + j]
-            if pj != 0.0:
-                for a in range(3):
-                    eg[a] += pj * (
-                        Mg[j, a, 0] * dth[k, 0] + Mg[j, a, 1] * dth[k, 1] + Mg[j, a, 2] * dth[k, 2]
-                    )
-        for j in range(9):
-            pj = est[21 + j]
-            if pj != 0.0:
-                for a in range(3):
-                    ea[a] += pj * (
-                        Ma[j, a, 0] * dvm[k, 0] + Ma[j, a, 1] * dvm[k, 1] + Ma[j, a, 2] * dvm[k, 2]
-                    )
-        if gm_off[0] >= 0:
-            for a in range(3):
-                eg[a] += est[gm_off[0] + a] * dt
-        if gm_off[1] >= 0:
-            for a in range(3):
-                ea[a] += est[gm_off[1] + a] * dt
-        # ---- the strapdown engine's step
-        (
-            C[0, 0], C[0, 1], C[0, 2], C[1, 0], C[1, 1], C[1, 2], C[2, 0], C[2, 1], C[2, 2],
-            r[0], r[1], r[2], v[0], v[1], v[2], gx, gy, gz,
-        ) = _mech.advance(
-            C[0, 0], C[0, 1], C[0, 2], C[1, 0], C[1, 1], C[1, 2], C[2, 0], C[2, 1], C[2, 2],
-            r[0], r[1], r[2], v[0], v[1], v[2], gx, gy, gz,
-            dth[k, 0] - eg[0], dth[k, 1] - eg[1], dth[k, 2] - eg[2],
-            dvm[k, 0] - ea[0], dvm[k, 1] - ea[1], dvm[k, 2] - ea[2],
-            dt, gm, omega, radius, surface,
-        )  # fmt: skip
-        # estimates of the slow states: Gauss-Markov decay, integrating pairs (clock)
-        for a in range(9, d):
-            f = phi[a - 9]
-            if f != 1.0:
-                est[a] *= f
-        for e in range(nc):
-            est[cpl[e, 0]] += dt * est[cpl[e, 1]]
+        # ---- the compensated IMU step, the slow states' estimates
+        gx, gy, gz = _loop.imu_step(
+            dth[k], dvm[k], est, Mg, Ma, gm_off, eg, ea, r, v, C, gx, gy, gz, dt, gm, omega, radius, surface
+        )
+        _loop.propagate_estimates(est, phi, cpl, dt)
         _kalman.propagate(P, A[k], G[k], B[k], qin, phi, q, cpl, qx, dt, Y, Pn, live)
     return 0
 

@@ -1,0 +1,117 @@
+"""Compiled steps the two closed-loop filters of the Monte Carlo share (numba, inlined).
+
+The extended Kalman filter (:func:`lunarnav.aiding.montecarlo._filter_history`) and the
+linearised filter on the covariance analysis' gains
+(:func:`lunarnav.aiding._gain_filter.gain_history`) differ only in where their gains come
+from; what they do to the navigation state is the same and lives here once:
+
+* :func:`feed_back` -- apply an epoch's error estimate ``x`` (``r -= dr^``, ``v -= dv^``,
+  ``C <- exp([psi^ x]) C``, sensor and augmented estimates ``p^ += fb_sign dp^``), hold a
+  surface rover on the sphere;
+* :func:`imu_step` -- compensate one IMU step's increments with the current sensor
+  estimates (biases, scale factors and non-orthogonalities, Gauss-Markov biases) and
+  mechanise it with the strapdown engine's step (:func:`lunarnav.core._mechanization.advance`);
+* :func:`propagate_estimates` -- the slow states' estimates over one step (Gauss-Markov
+  decay, integrating pairs such as the clock's bias and drift);
+* :func:`attitude_error_out` -- the attitude error in the error frame, the filters' output.
+
+State layout (:mod:`lunarnav.aiding.states`): ``[dr_i 0:3, dv_i 3:6, psi_i 6:9, gyro bias
+9:12, gyro scale/non-orthogonality 12:18, accelerometer bias 18:21, accelerometer
+scale/non-orthogonality 21:30, ...]``.
+"""
+
+from numba import njit
+
+from lunarnav.core import _mechanization as _mech
+
+__all__ = ["attitude_error_out", "feed_back", "imu_step", "propagate_estimates"]
+
+
+@njit(cache=True, inline="always")
+def feed_back(x, r, v, C, est, fb_sign, surface, radius, omega, gm):
+    """Apply the estimate ``x`` (n_state,) to ``r, v`` (3,) [m, m/s], ``C`` (3, 3) and the
+    sensor and augmented estimates ``est`` (n_state,), in place; returns the gravity
+    ``gx, gy, gz`` [m/s^2] at the corrected position."""
+    for a in range(3):
+        r[a] -= x[a]
+        v[a] -= x[3 + a]
+    e00, e01, e02, e10, e11, e12, e20, e21, e22 = _mech.rodrigues(x[6], x[7], x[8])
+    for j in range(3):
+        c0, c1, c2 = C[0, j], C[1, j], C[2, j]
+        C[0, j] = e00 * c0 + e01 * c1 + e02 * c2
+        C[1, j] = e10 * c0 + e11 * c1 + e12 * c2
+        C[2, j] = e20 * c0 + e21 * c1 + e22 * c2
+    for i in range(9, x.shape[0]):
+        est[i] += fb_sign[i] * x[i]
+    if surface:
+        r[0], r[1], r[2], v[0], v[1], v[2] = _mech.surface(r[0], r[1], r[2], v[0], v[1], v[2], radius, omega)
+    return _mech.gravity(r[0], r[1], r[2], gm)
+
+
+@njit(cache=True, inline="always")
+def imu_step(dth_k, dvm_k, est, Mg, Ma, gm_off, eg, ea, r, v, C, gx, gy, gz, dt, gm, omega, radius, surface):
+    """One IMU step: the increments ``dth_k, dvm_k`` (3,) [rad, m/s] less the estimated sensor
+    errors (work arrays ``eg, ea`` (3,)), mechanised; ``r, v, C`` in place; returns the
+    gravity ``gx, gy, gz`` at the new position."""
+    for a in range(3):
+        eg[a] = est[9 + a] * dt
+        ea[a] = est[18 + a] * dt
+    for j in range(6):
+        pj = est[12 + j]
+        if pj != 0.0:
+            for a in range(3):
+                eg[a] += pj * (Mg[j, a, 0] * dth_k[0] + Mg[j, a, 1] * dth_k[1] + Mg[j, a, 2] * dth_k[2])
+    for j in range(9):
+        pj = est[21 + j]
+        if pj != 0.0:
+            for a in range(3):
+                ea[a] += pj * (Ma[j, a, 0] * dvm_k[0] + Ma[j, a, 1] * dvm_k[1] + Ma[j, a, 2] * dvm_k[2])
+    if gm_off[0] >= 0:
+        for a in range(3):
+            eg[a] += est[gm_off[0] + a] * dt
+    if gm_off[1] >= 0:
+        for a in range(3):
+            ea[a] += est[gm_off[1] + a] * dt
+    (
+        C[0, 0], C[0, 1], C[0, 2], C[1, 0], C[1, 1], C[1, 2], C[2, 0], C[2, 1], C[2, 2],
+        r[0], r[1], r[2], v[0], v[1], v[2], gx, gy, gz,
+    ) = _mech.advance(
+        C[0, 0], C[0, 1], C[0, 2], C[1, 0], C[1, 1], C[1, 2], C[2, 0], C[2, 1], C[2, 2],
+        r[0], r[1], r[2], v[0], v[1], v[2], gx, gy, gz,
+        dth_k[0] - eg[0], dth_k[1] - eg[1], dth_k[2] - eg[2],
+        dvm_k[0] - ea[0], dvm_k[1] - ea[1], dvm_k[2] - ea[2],
+        dt, gm, omega, radius, surface,
+    )  # fmt: skip
+    return gx, gy, gz
+
+
+@njit(cache=True, inline="always")
+def propagate_estimates(est, phi, cpl, dt):
+    """The slow states' estimates ``est[9:]`` over one step: ``est *= phi`` (Gauss-Markov; 1 for
+    a random constant), then ``est[a] += dt est[b]`` for each integrating pair ``cpl`` (n_c, 2)."""
+    for a in range(9, est.shape[0]):
+        f = phi[a - 9]
+        if f != 1.0:
+            est[a] *= f
+    for e in range(cpl.shape[0]):
+        est[cpl[e, 0]] += dt * est[cpl[e, 1]]
+    return 0
+
+
+@njit(cache=True, inline="always")
+def attitude_error_out(C, C_true, Cni, out):
+    """The navigated attitude's error ``psi`` (``C_nav = (I - [psi x]) C_true``, frame ``i``,
+    small-angle part of ``C_nav C_true^T``) rotated into the error frame: ``out = Cni psi``.
+
+    ``C, C_true`` (3, 3) navigated and true ``C_ib``; ``Cni`` (3, 3) inertial -> error frame;
+    ``out`` (3,) [rad] (east and north tilt, heading).
+    """
+    # psi_i = -vee(skew(C_nav C_true^T))
+    p0, p1, p2 = 0.0, 0.0, 0.0
+    for j in range(3):
+        p0 += 0.5 * (C[1, j] * C_true[2, j] - C[2, j] * C_true[1, j])
+        p1 += 0.5 * (C[2, j] * C_true[0, j] - C[0, j] * C_true[2, j])
+        p2 += 0.5 * (C[0, j] * C_true[1, j] - C[1, j] * C_true[0, j])
+    for a in range(3):
+        out[a] = Cni[a, 0] * p0 + Cni[a, 1] * p1 + Cni[a, 2] * p2
+    return 0
