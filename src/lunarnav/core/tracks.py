@@ -90,6 +90,13 @@ The 180-deg yaw turn (default 60 s) is centred on the far end, where the half-si
 has not quite stopped: within +/- 30 s of the leg end ``|v| <= vmax sin(pi 30 / 10800)
 ~ 0.04 m/s``. The rover therefore creeps up to, and back from, the end point while it
 turns, and the heading (of the case x axis) differs from the course during the turn.
+
+Why one module (about 820 lines)
+--------------------------------
+It is one concept: the closed-form motion of a rover along one circle on the sphere. The
+presets and their specification (``TrackSpec``), the speed profiles and the stops (the
+motion clock ``u(t)``), the geometry ``p(theta)`` and the exact increments all feed one
+formula; split apart, each piece would only be read through the others.
 """
 
 from __future__ import annotations
