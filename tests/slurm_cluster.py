@@ -59,7 +59,8 @@ def remove_stale_test_link():
     """Remove :data:`SYSTEM_CONF` if it is a link left by an earlier test cluster whose daemons are gone.
 
     A test killed before its teardown (a cancelled CI run) leaves the symbolic link to its
-    ``/tmp/lunarnav-slurm-*/slurm.conf``; with no daemon of that folder running it configures
+    ``slurm.conf`` in a ``lunarnav-slurm-*`` folder of the system's temporary directory; with
+    no daemon of that folder running it configures
     nothing. A real configuration, or a test cluster that still runs, is left alone.
     """
     if not SYSTEM_CONF.is_symlink():
