@@ -54,7 +54,7 @@ def _numerical_jacobian(ty, r, v, C, rs, vs):
 @pytest.mark.parametrize(
     "sensors, track_kw",
     [
-        (("odometry", "nhc", "sun", "star", "vo"), {}),
+        (("odometry", "nhc", "sun", "star"), {}),
         (("odometry", "zupt"), {"stop_every": 300.0, "stop_length": 60.0, "stop_ramp": 20.0}),
     ],
 )
@@ -67,7 +67,8 @@ def test_measurement_functions_agree_with_the_covariance_rows_at_the_truth(senso
     rs, vs = mc_.row_parameters(sc, [], tr)
     seen = set()
     rng = np.random.default_rng(1)
-    for i in rng.choice(sc.step.size, size=min(400, sc.step.size), replace=False):
+    first = [np.flatnonzero(sc.mtype == t)[0] for t in np.unique(sc.mtype)]  # every type at least once
+    for i in np.r_[first, rng.choice(sc.step.size, size=min(400, sc.step.size), replace=False)]:
         k, ty = sc.step[i], int(sc.mtype[i])
         seen.add(ty)
         r, v, C = tr.r_i[k], tr.v_i[k], tr.C_ib[k]
@@ -82,8 +83,6 @@ def test_measurement_functions_agree_with_the_covariance_rows_at_the_truth(senso
         if ty == R.TYPE_CODES["odometer_speed"]:
             assert value == pytest.approx(fwd, abs=1e-9)
             assert sc.val[i, 0] == pytest.approx(value, abs=1e-12)  # the scale factor's entry v_bx
-        elif ty == R.TYPE_CODES["vo_velocity"]:
-            assert value == pytest.approx(fwd if sc.axis[i] == 0 else 0.0, abs=1e-9)
         elif ty in (R.TYPE_CODES["nhc_lateral"], R.TYPE_CODES["nhc_vertical"], R.TYPE_CODES["zupt"]):
             assert abs(value) < 1e-9  # no side slip, no climb; parked at a ZUPT
         elif ty == R.TYPE_CODES["sun_heading"]:
@@ -319,9 +318,7 @@ def test_rover_observables_replay_the_monte_carlo_bit_for_bit():
 
     tr = _track("circle", 600.0)
     el = np.full(tr.t.size, 20 * DEG)
-    sens = R.RoverSensors(
-        sensors=("odometry", "nhc", "sun", "star", "vo"), sun_elevation=el, sun_interval=60.0
-    )
+    sens = R.RoverSensors(sensors=("odometry", "nhc", "sun", "star"), sun_elevation=el, sun_interval=60.0)
     cov = aiding.covariance(tr, NAV, (), rover=sens, decimate_s=60.0)
     hs = [0, 5]
     mc = mc_.montecarlo(cov, tr, NAV, (), 8, hs, keep_observables=True)

@@ -127,16 +127,19 @@ def test_star_tracker_fixes_the_attitude_unless_the_sun_is_near_the_boresight():
     )
 
 
-def test_visual_odometry_noise_scales_with_speed_and_drops_out():
+def test_visual_odometry_noise_scales_with_distance_and_drops_out():
+    # the cloned relative pose (tests/test_visual_odometry.py for its physics): sigma per axis
+    # is vo_fraction x the distance of the baseline, floored; 5 % of the baselines dropped
     tr = _track("straight", 3600.0)  # half-sine speed profile
     sens = R.RoverSensors(sensors=("vo",), vo_fraction=0.02, vo_dropout=0.05)
     ac = aiding.covariance(tr, imu.resolve_imu("tactical-grade"), (), rover=sens, decimate_s=600.0)
     sc = ac.schedule
-    k = sc.step[sc.mtype == R.TYPE_CODES["vo_velocity"]]
-    sig = sc.sigma[sc.mtype == R.TYPE_CODES["vo_velocity"]]
-    np.testing.assert_allclose(sig, np.maximum(0.02 * tr.speed[k], 1e-3))
+    vo = sc.mtype == R.TYPE_CODES["vo_displacement"]
+    k = sc.step[vo]
+    d = np.concatenate([[0.0], np.cumsum(0.5 * (tr.speed[1:] + tr.speed[:-1]))])
+    np.testing.assert_allclose(sc.sigma[vo], np.maximum(0.02 * (d[k] - d[k - 10]), 1e-3 * 10.0))
     baselines = np.unique(k).size
-    moving = np.count_nonzero(tr.speed[::10] > 1e-6)
+    moving = np.count_nonzero(d[10::10] - d[:-10:10] > 0)
     assert baselines == pytest.approx(0.95 * moving, abs=1)  # 5 % of the baselines dropped
     free = aiding.covariance(tr, imu.resolve_imu("tactical-grade"), (), decimate_s=600.0)
     assert ac.position_sigma[-1, 0] < 0.01 * free.position_sigma[-1, 0]
@@ -188,7 +191,8 @@ def test_rover_case_resolves_and_reports_percent_of_distance():
         "architectures": ["imu", "imu+zupt+zaru"],
         "montecarlo": {"architectures": ["imu+zupt+zaru"], "tracks": ["circle"]},
     }
-    with pytest.raises(ValueError, match=r"montecarlo.architectures: .*zaru is covariance-only") as exc:
+    msg = r"montecarlo.architectures: .*zaru and vo are covariance-only"
+    with pytest.raises(ValueError, match=msg) as exc:
         acfg.resolve_cases({**base, "aiding": {"cases": {"c": zaru}}})
     assert "\n" not in str(exc.value)
 

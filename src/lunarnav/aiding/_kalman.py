@@ -26,7 +26,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-__all__ = ["Dynamics", "joseph_update", "live_states", "propagate", "reset_states"]
+__all__ = ["Dynamics", "copy_states", "joseph_update", "live_states", "propagate", "reset_states"]
 
 #: Per-run arrays of the propagation (SI): ``A`` (n_steps, 9, 9), ``G`` (n_steps, 9, nd),
 #: ``B`` (n_steps, 9, 6), ``qin`` (6,) ARW/VRW variance per step, ``phi``, ``q`` (n_state - 9,),
@@ -226,3 +226,26 @@ def reset_states(P, k, reset_step, reset_state, reset_sigma, ri, est):
             est[i] = 0.0
         ri += 1
     return ri
+
+
+@njit(cache=True, inline="always")
+def copy_states(P, k, copy_step, copy_dst, copy_src, ci):
+    """Apply the clone copies scheduled at the end of sample ``k`` from position ``ci``; return
+    the next position.
+
+    Each clone state ``copy_dst[j]`` becomes a copy of ``copy_src[j]``
+    (:mod:`lunarnav.aiding.states`): its row and column of ``P`` are set to the source's, its
+    variance to the source's variance (``x <- T x``, ``P <- T P T^T``). Clones copy
+    non-clone states only, so the copies of one sample commute.
+    """
+    d = P.shape[0]
+    n = copy_step.shape[0]
+    while ci < n and copy_step[ci] == k:
+        c, s = copy_dst[ci], copy_src[ci]
+        for j in range(d):
+            P[c, j] = P[s, j]
+        for j in range(d):
+            P[j, c] = P[j, s]
+        P[c, c] = P[s, s]
+        ci += 1
+    return ci

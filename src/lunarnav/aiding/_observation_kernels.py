@@ -15,8 +15,8 @@ navigated state.
 Row parameters ``rs, vs``:
 
 * radio rows: the source's position and velocity (inertial);
-* body-velocity rows (``odometer_speed``, ``nhc_lateral``, ``nhc_vertical``,
-  ``vo_velocity``): ``rs`` the body axis (unit vector, body frame), the value is the ground
+* body-velocity rows (``odometer_speed``, ``nhc_lateral``, ``nhc_vertical``): ``rs`` the body
+  axis (unit vector, body frame), the value is the ground
   velocity ``v - w x r`` along it, ``rs . C^T (v - w x r)`` (``w`` the Moon's rate);
 * ``zupt``: ``rs`` the inertial axis, the value ``rs . (v - w x r)``;
 * ``sun_heading``: ``rs, vs`` the north and up of the local level frame the heading is
@@ -63,7 +63,6 @@ _NHC_VERTICAL = TYPE_CODES["nhc_vertical"]
 _ZUPT = TYPE_CODES["zupt"]
 _SUN = TYPE_CODES["sun_heading"]
 _STAR = TYPE_CODES["star_attitude"]
-_VO = TYPE_CODES["vo_velocity"]
 _OMEGA = OMEGA_MOON
 
 
@@ -172,14 +171,14 @@ def star_attitude_value(r, v, C, rs, vs, hn):
 def evaluate(ty, r, v, C, rs, vs, hn):
     """The measurement of type code ``ty`` at the state ``(r, v, C)`` (Jacobian into ``hn``).
 
-    Unknown codes (and ``zaru``, covariance-only) return NaN (the caller's schedule holds
-    only registered codes).
+    Unknown codes (and ``zaru`` and ``vo_displacement``, covariance-only) return NaN (the
+    caller's schedule holds only registered codes).
     """
     if ty == _RANGE or ty == _PSEUDORANGE:
         return range_value(r, v, C, rs, vs, hn)
     if ty == _RANGE_RATE or ty == _PSEUDORANGE_RATE:
         return range_rate_value(r, v, C, rs, vs, hn)
-    if ty == _ODOMETER or ty == _NHC_LATERAL or ty == _NHC_VERTICAL or ty == _VO:
+    if ty == _ODOMETER or ty == _NHC_LATERAL or ty == _NHC_VERTICAL:
         return body_velocity_value(r, v, C, rs, vs, hn)
     if ty == _ZUPT:
         return ground_velocity_value(r, v, C, rs, vs, hn)

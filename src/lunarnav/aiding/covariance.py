@@ -131,12 +131,13 @@ def dynamics(track, model, states, vertical):
 def _kf_kernel(dyn, resets, P0, Cni, omega, dec, rows, store, var, P_dec, K_out, n_meas):
     """The covariance recursion along the track.
 
-    ``resets = (reset_step, reset_state, reset_sigma)``; ``rows = (step, h_nav, idx, val,
+    ``resets = (reset_step, reset_state, reset_sigma, copy_step, copy_dst, copy_src)`` (the
+    clone copies at the end of a sample, after its outputs); ``rows = (step, h_nav, idx, val,
     R, usable)`` of the schedule. Outputs: ``var`` (n_time, 9) ENU variances, ``P_dec``
     (n_dec, d, d), ``K_out`` (m, d) if ``store``, ``n_meas`` (n_time,).
     """
     A, G, B, qin, phi, q, cpl, qx, dt = dyn
-    reset_step, reset_state, reset_sigma = resets
+    reset_step, reset_state, reset_sigma, copy_step, copy_dst, copy_src = resets
     m_step, m_hn, m_idx, m_val, m_R, m_ok = rows
     n_steps = A.shape[0]
     d = P0.shape[0]
@@ -146,7 +147,7 @@ def _kf_kernel(dyn, resets, P0, Cni, omega, dec, rows, store, var, P_dec, K_out,
     PhT = np.zeros(d)
     K = np.zeros(d)
     Mh = np.zeros(d)
-    live = _kalman.live_states(P0, q, cpl, reset_state)
+    live = _kalman.live_states(P0, q, cpl, np.concatenate((reset_state, copy_dst)))
     Co = np.zeros((9, 9))
     Mo = np.empty((9, 9))
     no_est = np.empty(0)
@@ -155,6 +156,7 @@ def _kf_kernel(dyn, resets, P0, Cni, omega, dec, rows, store, var, P_dec, K_out,
     mi = 0
     di = 0
     ri = 0
+    ci = 0
     for k in range(n_steps + 1):
         ri = _kalman.reset_states(P, k, reset_step, reset_state, reset_sigma, ri, no_est)
         # ---- measurement updates at sample k (sequential scalars, Joseph form)
@@ -176,6 +178,7 @@ def _kf_kernel(dyn, resets, P0, Cni, omega, dec, rows, store, var, P_dec, K_out,
             di += 1
         if k == n_steps:
             break
+        ci = _kalman.copy_states(P, k, copy_step, copy_dst, copy_src, ci)
         _kalman.propagate(P, A[k], G[k], B[k], qin, phi, q, cpl, qx, dt, Y, Pn, live)
     return 0
 
@@ -249,7 +252,7 @@ def covariance(
     n_meas = np.zeros(n_time, np.int64)
     _kf_kernel(
         dyn,
-        (st.reset_step, st.reset_state, st.reset_sigma),
+        (st.reset_step, st.reset_state, st.reset_sigma, st.copy_step, st.copy_dst, st.copy_src),
         P0,
         Cni,
         OMEGA_MOON,

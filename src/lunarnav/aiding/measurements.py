@@ -109,7 +109,7 @@ MEASUREMENT_KINDS = {
     "zaru": ("zaru",),
     "sun": ("sun_heading",),
     "star": ("star_attitude",),
-    "vo": ("vo_velocity",),
+    "vo": ("vo_displacement",),
 }
 #: Integer codes of the measurement types (used in schedules and Monte Carlo streams): the
 #: radio types, then the rover sensors' (:mod:`lunarnav.aiding.rover`).
@@ -125,7 +125,8 @@ TYPE_CODES = {
     "zaru": 14,
     "sun_heading": 15,
     "star_attitude": 16,
-    "vo_velocity": 17,
+    # 17: retired (the visual odometry as a body velocity, before the cloned relative pose)
+    "vo_displacement": 18,
 }
 
 

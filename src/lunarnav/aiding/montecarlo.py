@@ -317,9 +317,7 @@ def row_parameters(sched, sources, track):
         codes = _rover.TYPE_CODES
         eye = np.eye(3)
         k, ty, ax = sched.step[rover], sched.mtype[rover], sched.axis[rover]
-        axis_types = [
-            codes[t] for t in ("odometer_speed", "nhc_lateral", "nhc_vertical", "vo_velocity", "zupt")
-        ]
+        axis_types = [codes[t] for t in ("odometer_speed", "nhc_lateral", "nhc_vertical", "zupt")]
         on = np.isin(ty, axis_types)
         r_src[rover[on]] = eye[ax[on]]
         sun = ty == codes["sun_heading"]
@@ -728,6 +726,11 @@ def montecarlo(
     model = _imu.resolve_imu(model)
     clock = DEFAULT_CLOCK if clock is None else clock
     histories = np.atleast_1d(np.asarray(histories, np.int64))
+    if np.any(cov.schedule.mtype == _rover.TYPE_CODES["vo_displacement"]):
+        raise ValueError(
+            "aiding Monte Carlo: vo (a relative pose between cloned states) is not simulated yet; "
+            "fly it in the covariance analysis only"
+        )
     if np.any(cov.schedule.mtype == _rover.TYPE_CODES["zaru"]):
         raise ValueError(
             "aiding Monte Carlo: zaru is not simulated (its truth is the IMU's own gyro errors); "

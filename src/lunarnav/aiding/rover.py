@@ -74,9 +74,19 @@ import numpy as np
 from lunarnav.aiding import states as _states
 from lunarnav.aiding.measurements import MEASUREMENT_KINDS as _KINDS
 from lunarnav.aiding.measurements import TYPE_CODES as _TYPES
+from lunarnav.core import lincov as _lincov
 from lunarnav.core.constants import DEG, OMEGA_MOON
 
-__all__ = ["SENSORS", "SENSOR_OF_CODE", "TYPE_CODES", "RoverSensors", "rover_rows"]
+__all__ = [
+    "SENSORS",
+    "SENSOR_OF_CODE",
+    "TYPE_CODES",
+    "VO_CLONE_STATES",
+    "RoverSensors",
+    "rover_rows",
+    "vo_baselines",
+    "vo_starts",
+]
 
 #: The rover sensors, in the order of their rows.
 SENSORS = ("odometry", "nhc", "zupt", "zaru", "sun", "star", "vo")
@@ -88,6 +98,10 @@ TYPE_CODES = {ty: _TYPES[ty] for s in SENSORS for ty in _KINDS[s]}
 SENSOR_OF_CODE = {_TYPES[ty]: s for s in SENSORS for ty in _KINDS[s]}
 #: Speed below which the rover counts as stopped [m/s] (tracks park exactly: 0).
 _AT_REST = 1e-6
+#: The visual odometry's clone of the pose at each baseline start: position then attitude error.
+VO_CLONE_STATES = tuple(f"vo_clone_{q}_{a}" for q in ("dr", "psi") for a in "xyz")
+#: Floor of the visual odometry's per-axis error rate [m/s]: ``sigma >= VO_FLOOR * baseline``.
+VO_FLOOR = 1e-3
 
 
 @dataclass(frozen=True)
@@ -179,11 +193,54 @@ class RoverSensors:
         return -math.expm1(-self.odometer_slip_rate * self.odometer_slip_duration)
 
 
-def augmented_states(sensors):
-    """The augmented states the sensors need (the odometer scale factor)."""
+def augmented_states(sensors, track=None):
+    """The augmented states the sensors need: the odometer scale factor; the visual
+    odometry's clone of the pose at each baseline start (``track`` needed), six states
+    :data:`VO_CLONE_STATES` copying ``dr_i`` and ``psi_i`` (:mod:`lunarnav.aiding.states`)."""
+    out = []
     if "odometry" in sensors.sensors:
-        return [_states.AugmentedState("odometer_scale_factor", "1", sensors.odometer_scale_factor)]
-    return []
+        out.append(_states.AugmentedState("odometer_scale_factor", "1", sensors.odometer_scale_factor))
+    if "vo" in sensors.sensors:
+        if track is None:
+            raise ValueError("rover vo: its clone states need the track (the baseline starts)")
+        starts = tuple(int(x) for x in vo_starts(track, sensors))
+        for name, src in zip(VO_CLONE_STATES, _lincov.NAV_NAMES[0:3] + _lincov.NAV_NAMES[6:9]):
+            units = "m" if "dr" in name else "rad"
+            out.append(_states.AugmentedState(name, units, 0.0, copies=src, copy_steps=starts))
+    return out
+
+
+def vo_starts(track, sensors):
+    """IMU steps where a visual-odometry baseline starts (the pose is cloned): every
+    ``vo_interval``, those whose baseline ends within the run (int64)."""
+    n = track.t.size
+    every = _every(sensors.vo_interval, float(track.dt), "vo")
+    return np.arange(0, n - every, every, dtype=np.int64)
+
+
+def vo_baselines(track, sensors):
+    """The visual-odometry baselines that give a measurement: start and end steps ``k0, k1``
+    (int64) and the distance driven over each [m] (trapezoid of the speed).
+
+    Every baseline between :func:`vo_starts` and the next start; one in which the rover
+    does not move gives none (as the velocity rows did at rest), and ``vo_dropout`` of the
+    others none either (every ``1 / vo_dropout``-th, deterministic). A dropped baseline does
+    not stretch the next one: the pose is re-cloned at every start, so the next measurement
+    spans only its own baseline (the convention of a frame-to-frame VO that lost track).
+    """
+    k0 = vo_starts(track, sensors)
+    every = _every(sensors.vo_interval, float(track.dt), "vo")
+    k1 = k0 + every
+    sp = np.asarray(track.speed, float)
+    cum = np.r_[0.0, np.cumsum(0.5 * (sp[1:] + sp[:-1]) * float(track.dt))]
+    dist = cum[k1] - cum[k0]
+    keep = dist > _AT_REST * every * float(track.dt)
+    k0, k1, dist = k0[keep], k1[keep], dist[keep]
+    if sensors.vo_dropout > 0.0:
+        j = np.arange(k1.size)
+        keep = np.floor(j * sensors.vo_dropout) == np.floor((j + 1) * sensors.vo_dropout)
+        k0, k1, dist = k0[keep], k1[keep], dist[keep]
+    return k0, k1, dist
 
 
 def _every(interval, dt, name):
@@ -308,16 +365,24 @@ def rover_rows(track, model, layout_names, sensors, K):
             hn[:, 6 + axis] = 1.0
             add(k, "star_attitude", hn, *_no_extra(k.size, K), sensors.star_sigma, axis)
     if "vo" in s:
-        k = np.arange(0, n, _every(sensors.vo_interval, dt, "vo"))
-        k = k[~at_rest[k]]
-        if sensors.vo_dropout > 0.0:
-            keep = np.floor(np.arange(k.size) * sensors.vo_dropout) == np.floor(
-                (np.arange(k.size) + 1) * sensors.vo_dropout
-            )
-            k = k[keep]
-        sig = np.maximum(sensors.vo_fraction * track.speed[k], 1e-3)
+        k0, k1, dist = vo_baselines(track, sensors)
+        clone = [names.index(c) for c in VO_CLONE_STATES]
+        # ground-fixed displacement in the start's body axes (module docstring)
+        ang = -OMEGA_MOON * (k1 - k0) * dt
+        ca, sa = np.cos(ang), np.sin(ang)
+        rot = np.zeros((k1.size, 3, 3))  # Rz(-w (t1 - t0))
+        rot[:, 0, 0], rot[:, 0, 1], rot[:, 1, 0], rot[:, 1, 1], rot[:, 2, 2] = ca, -sa, sa, ca, 1.0
+        D = np.einsum("nij,nj->ni", rot, track.r_i[k1]) - track.r_i[k0]
+        sig = np.maximum(sensors.vo_fraction * dist, VO_FLOOR * (k1 - k0) * dt)
         for axis in range(3):
-            add(k, "vo_velocity", body_velocity_rows(k, axis), *_no_extra(k.size, K), sig, axis)
+            c = C_bi[k0, axis, :]  # start body axis, inertial components
+            hn = np.zeros((k1.size, 9))
+            hn[:, 0:3] = np.einsum("nj,nji->ni", c, rot)  # c^T Rz on dr(t1)
+            idx, val = _no_extra(k1.size, K)
+            idx[:, 0:6] = clone
+            val[:, 0:3] = -c  # on the cloned dr(t0)
+            val[:, 3:6] = np.cross(D, c)  # on the cloned psi(t0): c_nav = c + c x psi
+            add(k1, "vo_displacement", hn, idx, val, sig, axis)
     return rows
 
 

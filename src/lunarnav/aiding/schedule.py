@@ -37,7 +37,7 @@ from lunarnav.aiding.measurements import (
 __all__ = ["K_EXTRA", "Schedule", "schedule", "upload_steps"]
 
 #: Extra Jacobian entries per row (beyond the 9 navigation errors).
-K_EXTRA = 4
+K_EXTRA = 6
 
 
 @dataclass(frozen=True)
@@ -259,7 +259,7 @@ def schedule(track, model, sources, links, clock=None, use_clock=True, rover=Non
                 )
             )
     if rover is not None and rover.sensors:
-        aug += _rover.augmented_states(rover)
+        aug += _rover.augmented_states(rover, track)
         rows += _rover.rover_rows(track, model, _states.layout(model, dt, aug).names, rover, K_EXTRA)
     if rows:
         cat = [np.concatenate([r[j] for r in rows]) for j in range(8)]

@@ -166,6 +166,21 @@ def _transition(dyn, k, reset_step, reset_state, r_next, F):
 
 
 @njit(cache=True)
+def _copy_columns(F, k, copy_step, copy_dst, copy_src):
+    """``F <- F T_k``: the clone copies at the end of sample ``k`` (:mod:`lunarnav.aiding.states`)
+    composed into the transition from ``k`` to ``k + 1`` (column of each clone added to its
+    source's, then zeroed). ``T_k`` is singular; the gains use the pseudo-inverse of the
+    predicted covariance, whose null space the copy creates and no information crosses."""
+    ci = np.searchsorted(copy_step, k)
+    while ci < copy_step.shape[0] and copy_step[ci] == k:
+        c, src = copy_dst[ci], copy_src[ci]
+        for i in range(F.shape[0]):
+            F[i, src] += F[i, c]
+            F[i, c] = 0.0
+        ci += 1
+
+
+@njit(cache=True)
 def _smooth_kernel(dyn, resets, Pck, dec, rows, Cni, omega, var_s, P_s_dec):
     """Backward pass over the checkpoints ``Pck`` (n_dec, d, d) at samples ``dec``.
 
@@ -173,7 +188,7 @@ def _smooth_kernel(dyn, resets, Pck, dec, rows, Cni, omega, var_s, P_s_dec):
     the decimated samples ``P_s_dec`` (n_dec, d, d).
     """
     A = dyn[0]
-    reset_step, reset_state, reset_sigma = resets
+    reset_step, reset_state, reset_sigma, copy_step, copy_dst, copy_src = resets
     m_step, m_hn, m_idx, m_val, m_R, m_ok = rows
     n_steps = A.shape[0]
     d = Pck.shape[1]
@@ -189,7 +204,7 @@ def _smooth_kernel(dyn, resets, Pck, dec, rows, Cni, omega, var_s, P_s_dec):
     PhT = np.zeros(d)
     K = np.zeros(d)
     Mh = np.zeros(d)
-    live = _kalman.live_states(Pck[0], dyn[5], dyn[6], reset_state)
+    live = _kalman.live_states(Pck[0], dyn[5], dyn[6], np.concatenate((reset_state, copy_dst)))
     F = np.empty((d, d))
     Co = np.zeros((9, 9))
     Mo = np.empty((9, 9))
@@ -203,7 +218,9 @@ def _smooth_kernel(dyn, resets, Pck, dec, rows, Cni, omega, var_s, P_s_dec):
         Pf[0] = P
         mi = np.searchsorted(m_step, k0 + 1)
         ri = np.searchsorted(reset_step, k0 + 1)
+        ci = np.searchsorted(copy_step, k0)
         for k in range(k0, k1):
+            ci = _kalman.copy_states(P, k, copy_step, copy_dst, copy_src, ci)
             _kalman.propagate(
                 P, A[k], dyn[1][k], dyn[2][k], dyn[3], dyn[4], dyn[5], dyn[6], dyn[7], dyn[8], Y, Pn, live
             )
@@ -227,6 +244,7 @@ def _smooth_kernel(dyn, resets, Pck, dec, rows, Cni, omega, var_s, P_s_dec):
             r_at[k - k0] = r_ptr
         for k in range(k1 - 1, k0 - 1, -1):
             _transition(dyn, k, reset_step, reset_state, r_at[k - k0], F)
+            _copy_columns(F, k, copy_step, copy_dst, copy_src)
             Pfk = Pf[k - k0]
             C = Pfk @ np.ascontiguousarray(F.T) @ _pinv_sym(Pp[k + 1 - k0])
             D = Ps_next - Pp[k + 1 - k0]
@@ -271,7 +289,7 @@ def smoothed_covariance(aided, dyn, Cni, omega):
     P_s = np.zeros_like(aided.P)
     _smooth_kernel(
         dyn,
-        (st.reset_step, st.reset_state, st.reset_sigma),
+        (st.reset_step, st.reset_state, st.reset_sigma, st.copy_step, st.copy_dst, st.copy_src),
         np.ascontiguousarray(aided.P),
         dec,
         (sched.step, sched.h_nav, sched.idx, sched.val, sched.R, sched.usable),
@@ -320,7 +338,7 @@ def feedback_rts(P_f, P_p, F, corrections):
 def _feedback_kernel(dyn, resets, Pck, dec, rows, gains, M, W):
     """Shared smoother gains (:data:`FeedbackGains`) over the checkpoints ``Pck`` (n_dec, d, d)."""
     A = dyn[0]
-    reset_step, reset_state, reset_sigma = resets
+    reset_step, reset_state, reset_sigma, copy_step, copy_dst, copy_src = resets
     m_step, m_hn, m_idx, m_val, m_R, m_ok = rows
     n_steps = A.shape[0]
     d = Pck.shape[1]
@@ -336,7 +354,7 @@ def _feedback_kernel(dyn, resets, Pck, dec, rows, gains, M, W):
     PhT = np.zeros(d)
     K = np.zeros(d)
     Mh = np.zeros(d)
-    live = _kalman.live_states(Pck[0], dyn[5], dyn[6], reset_state)
+    live = _kalman.live_states(Pck[0], dyn[5], dyn[6], np.concatenate((reset_state, copy_dst)))
     F = np.empty((d, d))
     no_est = np.empty(0)
     for jseg in range(n_dec):
@@ -346,9 +364,11 @@ def _feedback_kernel(dyn, resets, Pck, dec, rows, gains, M, W):
         Pf[0] = P
         mi = np.searchsorted(m_step, k0 + 1)
         ri = np.searchsorted(reset_step, k0 + 1)
+        ci = np.searchsorted(copy_step, k0)
         r_at = np.empty(max(k1 - k0, 1), np.int64)
         for k in range(k0, k1):
             r_at[k - k0] = ri
+            ci = _kalman.copy_states(P, k, copy_step, copy_dst, copy_src, ci)
             _kalman.propagate(
                 P, A[k], dyn[1][k], dyn[2][k], dyn[3], dyn[4], dyn[5], dyn[6], dyn[7], dyn[8], Y, Pn, live
             )
@@ -364,6 +384,7 @@ def _feedback_kernel(dyn, resets, Pck, dec, rows, gains, M, W):
         mi = np.searchsorted(m_step, k0 + 1)
         for k in range(k0, k1):
             _transition(dyn, k, reset_step, reset_state, r_at[k - k0], F)
+            _copy_columns(F, k, copy_step, copy_dst, copy_src)
             Ak = Pf[k - k0] @ np.ascontiguousarray(F.T) @ _pinv_sym(Pp[k + 1 - k0])
             T = T @ Ak
             while mi < m_step.shape[0] and m_step[mi] == k + 1:
@@ -398,7 +419,7 @@ def feedback_gains(aided, dyn):
     W = np.zeros((sched.step.size, d))
     _feedback_kernel(
         dyn,
-        (st.reset_step, st.reset_state, st.reset_sigma),
+        (st.reset_step, st.reset_state, st.reset_sigma, st.copy_step, st.copy_dst, st.copy_src),
         np.ascontiguousarray(aided.P),
         dec,
         (sched.step, sched.h_nav, sched.idx, sched.val, sched.R, sched.usable),

@@ -25,6 +25,18 @@ so its covariance row and column are zeroed and its variance set to ``sigma^2``
 (e.g. a signal-in-space error at each navigation-message upload, a per-pass bias at
 the start of each pass). The reset happens at the start of the sample, before that
 sample's measurements.
+
+A state may instead be a *clone* (stochastic cloning, Roumeliotis & Burdick 2002, ICRA;
+Mourikis & Roumeliotis 2007, ICRA, for the bookkeeping): zero dynamics and no driving noise
+(``phi = 1, q = 0``), and at given *copy steps* it is overwritten with the current value of
+another state (``copies``, e.g. the position error ``dr_x``): its covariance row and column
+become that state's (and its variance that state's variance). The copy happens at the end
+of the sample, after that sample's measurements and before the propagation to the next
+sample, so a measurement at a copy step still sees the old clone (the visual odometry's
+relative pose over the baseline that ends there, :mod:`lunarnav.aiding.rover`). In
+transition form the copy is ``x <- T x`` with ``T`` the identity but for the clone's row,
+which is the copied state's unit row: a singular transition (the smoother's
+:func:`lunarnav.aiding.smoother.smoothed_covariance` handles it by the pseudo-inverse).
 """
 
 from dataclasses import dataclass, field
@@ -80,6 +92,10 @@ class AugmentedState:
     initial_sigma : float or None
         Prior 1-sigma at the start of the run when it differs from the one a reset draws
         (e.g. a signal-in-space error whose message is already some hours old); None: ``sigma``.
+    copies : str or None
+        Name of the state this one is a clone of (module docstring); None: not a clone.
+    copy_steps : tuple of int
+        IMU sample indices at whose end the clone is overwritten with that state (sorted).
     """
 
     name: str
@@ -92,6 +108,8 @@ class AugmentedState:
     q_cross: float = 0.0
     source: int = -1
     initial_sigma: float | None = None
+    copies: str | None = None
+    copy_steps: tuple = ()
 
     def __post_init__(self):
         if self.initial_sigma is None:
@@ -106,6 +124,11 @@ class AugmentedState:
         if not 0.0 <= self.phi <= 1.0:
             raise ValueError(f"augmented state {self.name} phi: must be in [0, 1], got {self.phi!r}")
         object.__setattr__(self, "reset_steps", tuple(sorted(int(s) for s in self.reset_steps)))
+        object.__setattr__(self, "copy_steps", tuple(sorted(int(s) for s in self.copy_steps)))
+        if self.copy_steps and self.copies is None:
+            raise ValueError(f"augmented state {self.name}: copy_steps need the state it copies")
+        if self.copies is not None and (self.phi != 1.0 or self.q != 0.0 or self.reset_steps):
+            raise ValueError(f"augmented state {self.name}: a clone has phi = 1, q = 0 and no resets")
 
 
 @dataclass(frozen=True)
@@ -139,11 +162,14 @@ class StateLayout:
         errors, whose prior is a scenario choice: :func:`initial_covariance`).
     reset_sigma : (n_state,)
         1-sigma a reset redraws each state with (:attr:`AugmentedState.sigma`).
+    copy_step, copy_dst, copy_src : (n_cp,) int64
+        Clone copies sorted by step: at the end of sample ``copy_step[j]`` state
+        ``copy_dst[j]`` becomes a copy of state ``copy_src[j]`` (module docstring).
     feedback_sign : (n_state,)
         +1 where the filter's estimate absorbs the error estimate (sensor states, whose
         error is true minus estimated), -1 where it is removed (augmented states, whose
         error is estimated minus true); 0 on the navigation errors (fed back to the
-        navigated state).
+        navigated state) and on clones (fed back to the cloned pose, :mod:`lunarnav.aiding.montecarlo`).
     """
 
     names: tuple
@@ -162,6 +188,14 @@ class StateLayout:
     prior_sigma: np.ndarray
     reset_sigma: np.ndarray
     feedback_sign: np.ndarray = field(repr=False)
+    copy_step: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64), repr=False)
+    copy_dst: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64), repr=False)
+    copy_src: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64), repr=False)
+
+    @property
+    def always_live(self):
+        """States whose covariance rows can become nonzero without a prior: reset and clone states."""
+        return np.concatenate((self.reset_state, self.copy_dst)).astype(np.int64)
 
     @property
     def n_state(self):
@@ -255,6 +289,15 @@ def layout(model, dt, augmented=()):
     if "clock_bias" in names:
         clock[:] = names.index("clock_bias"), names.index("clock_drift")
     sign = np.r_[np.zeros(N_NAV), np.ones(n_base - N_NAV), -np.ones(len(aug))]
+    copies = []
+    for i, a in enumerate(aug):
+        if a.copies is None:
+            continue
+        if a.copies not in names:
+            raise ValueError(f"augmented state {a.name}: copies unknown state {a.copies!r}")
+        sign[n_base + i] = 0.0
+        copies += [(s, n_base + i, names.index(a.copies)) for s in a.copy_steps]
+    copies = np.asarray(sorted(copies), np.int64).reshape(-1, 3)
     return StateLayout(
         tuple(names),
         tuple(units),
@@ -272,6 +315,9 @@ def layout(model, dt, augmented=()):
         np.asarray(prior, float),
         np.asarray(reset, float),
         sign,
+        np.ascontiguousarray(copies[:, 0]),
+        np.ascontiguousarray(copies[:, 1]),
+        np.ascontiguousarray(copies[:, 2]),
     )
 
 

@@ -38,7 +38,7 @@ TYPE_UNITS = {
     "zupt": "m s-1",
     "sun_heading": "rad",
     "star_attitude": "rad",
-    "vo_velocity": "m s-1",
+    "vo_displacement": "m",
 }
 
 
