@@ -189,7 +189,7 @@ aiding:
         - imu+nhc+sun+star+vo
         - imu+odometry+nhc+sun+star+vo
     rover-paper:
-      montecarlo: {histories: 100, architectures: [imu+odometry+nhc], tracks: [circle]}  # vo: covariance-only so far
+      montecarlo: {histories: 100, architectures: [imu+odometry+nhc, imu+vo+sun], tracks: [circle]}
     rover-south-pole:
       montecarlo: {histories: 100, architectures: [imu+odometry+nhc+sun], tracks: [circle-south-pole]}
     south-pole-earth-up:

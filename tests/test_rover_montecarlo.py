@@ -318,7 +318,9 @@ def test_rover_observables_replay_the_monte_carlo_bit_for_bit():
 
     tr = _track("circle", 600.0)
     el = np.full(tr.t.size, 20 * DEG)
-    sens = R.RoverSensors(sensors=("odometry", "nhc", "sun", "star"), sun_elevation=el, sun_interval=60.0)
+    sens = R.RoverSensors(
+        sensors=("odometry", "nhc", "sun", "star", "vo"), sun_elevation=el, sun_interval=60.0
+    )
     cov = aiding.covariance(tr, NAV, (), rover=sens, decimate_s=60.0)
     hs = [0, 5]
     mc = mc_.montecarlo(cov, tr, NAV, (), 8, hs, keep_observables=True)

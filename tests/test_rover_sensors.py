@@ -191,8 +191,7 @@ def test_rover_case_resolves_and_reports_percent_of_distance():
         "architectures": ["imu", "imu+zupt+zaru"],
         "montecarlo": {"architectures": ["imu+zupt+zaru"], "tracks": ["circle"]},
     }
-    msg = r"montecarlo.architectures: .*zaru and vo are covariance-only"
-    with pytest.raises(ValueError, match=msg) as exc:
+    with pytest.raises(ValueError, match=r"montecarlo.architectures: .*zaru is covariance-only") as exc:
         acfg.resolve_cases({**base, "aiding": {"cases": {"c": zaru}}})
     assert "\n" not in str(exc.value)
 

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.stats import chi2
 
 from lunarnav.aiding import covariance as aiding
 from lunarnav.aiding import montecarlo as mc_
@@ -22,6 +23,7 @@ from lunarnav.aiding import schedule as _schedule
 from lunarnav.aiding import states as _states
 from lunarnav.core import imu, tracks
 from lunarnav.core.constants import DEG, OMEGA_MOON
+from lunarnav.sky import geometry as sky
 
 #: A perfect IMU but for accelerometer white noise of 100 m/s/sqrt(h): over a 10-s baseline
 #: its displacement error (~30 m) is 100 times the VO's (0.1-1 m), so the IMU adds nothing.
@@ -210,12 +212,110 @@ def test_smoother_across_the_clone_copies_equals_the_fixed_point_smoother(monkey
     assert fp.t_cov[-1] == tr.t[-1]
 
 
-def test_a_vo_monte_carlo_is_refused_in_one_line():
-    tr = _track("straight", 60.0)
-    cov = aiding.covariance(tr, NOISY_ACCEL, (), rover=R.RoverSensors(sensors=("vo",)))
-    with pytest.raises(ValueError, match="vo .* is not simulated") as exc:
-        mc_.montecarlo(cov, tr, NOISY_ACCEL, (), 1, [0])
-    assert "\n" not in str(exc.value)
+def _nees_inside(mc, n):
+    lo, hi = mc_.nees_band(n)
+    mean = np.mean(mc.nees[:, 1:], axis=0)
+    return ((mean >= lo) & (mean <= hi)).mean(), mean
+
+
+@pytest.mark.parametrize("gains", mc_.GAIN_MODES)
+def test_monte_carlo_random_walk_of_the_vo_errors(gains):
+    # the closed form of test_position_error_is_the_random_walk... flown: truth from the same
+    # model (the true displacement in the true start axes plus the seeded vo error), 100
+    # histories; the sample variance per horizontal axis against n (p L)^2 (chi-square band)
+    tr = _straight(1200.0)
+    sens = R.RoverSensors(sensors=("vo",))
+    cov = aiding.covariance(tr, NOISY_ACCEL, (), rover=sens, decimate_s=60.0, store_gains=True)
+    n = 100
+    mc = mc_.montecarlo(cov, tr, NOISY_ACCEL, (), 11, np.arange(n), gains=gains)
+    inside, mean = _nees_inside(mc, n)
+    assert inside >= 0.8, mean
+    lo, hi = chi2.ppf([0.005, 0.995], n) / n
+    _k0, k1, _d = R.vo_baselines(tr, sens)
+    var = _vo_variance(cov.schedule)
+    for j in (10, 15, 20):  # 600, 900, 1200 s: baseline ends
+        k = int(cov.t_cov[j])
+        jb = np.flatnonzero(k1 == k)[0]
+        ratio = np.mean(mc.position_error[:, j, :2] ** 2, axis=0) / var[jb]
+        assert np.all((ratio > lo) & (ratio < hi)), ratio
+
+
+@pytest.mark.parametrize("gains", mc_.GAIN_MODES)
+def test_monte_carlo_cross_track_error_is_the_heading_error_times_the_distance(gains):
+    # perfect gyros, accelerometer white noise 1 m/s/sqrt(h), 1-deg heading prior, VO only:
+    # each history's cross-track error is -(psi_0 x D) across the track, psi_0 its own
+    # initial heading error, D the distance from the start (the outbound leg); what is left
+    # is the VO's and the IMU's random part, the along-track sigma of the covariance analysis
+    tr = _straight(1200.0)
+    model = imu.ImuModel(accel_vrw=1.0 / 60.0)
+    sens = R.RoverSensors(sensors=("vo",))
+    cov = aiding.covariance(
+        tr, model, (), rover=sens, decimate_s=60.0, initial_heading_sigma=1.0 * DEG, store_gains=True
+    )
+    n = 100
+    mc = mc_.montecarlo(cov, tr, model, (), 5, np.arange(n), gains=gains, keep_observables=True)
+    up = tr.r_i[0] / np.linalg.norm(tr.r_i[0])
+    psi_h = np.array([o.initial_attitude_error @ up for o in mc.observables])
+    D = np.linalg.norm(_ground_displacement(tr), axis=1)
+    lo, hi = chi2.ppf([0.005, 0.995], n - 1) / (n - 1)
+    for j in (5, 9):  # 300 s and 540 s, 0.87 and 1.69 km out
+        k = int(cov.t_cov[j])
+        x = psi_h * D[k]
+        e = mc.position_error[:, j, 1]
+        slope = np.sum(e * x) / np.sum(x * x)
+        assert slope == pytest.approx(-1.0, abs=0.03)  # error = -psi_0 x D (C_nav = (I - [psi x]) C)
+        left = e - slope * x
+        assert lo < left.var(ddof=1) / cov.position_sigma[k, 0] ** 2 < hi
+        # and the filter's cross-track sigma holds them (heading prior x distance)
+        assert lo < np.mean(e**2) / cov.position_sigma[k, 1] ** 2 < hi * 1.1
+    inside, mean = _nees_inside(mc, n)
+    assert inside >= 0.8, mean
+
+
+@pytest.mark.parametrize("gains", mc_.GAIN_MODES)
+def test_imu_vo_sun_on_the_paper_circle_nees_in_band(gains):
+    # imu+vo+sun with the paper's IMU on the paper circle at a daytime epoch (the Sun 37 deg
+    # up, tests/test_rover_montecarlo.py), 2-deg heading prior: the Sun heading removes what
+    # VO cannot see; horizontal NEES in its 95 % band, heading error against its sigma
+    tr = _track("circle", 1800.0)
+    spec = sky.SourceSpec(name="sun", kind="sun", mask=-0.5 * math.pi)
+    el = sky.sky_geometry(tr, "2026-01-08T00:00:00Z", [spec])["sun"].elevation
+    sens = R.RoverSensors(sensors=("sun", "vo"), sun_elevation=el, sun_interval=120.0)
+    model = imu.resolve_imu("paper-best-case")
+    cov = aiding.covariance(
+        tr, model, (), rover=sens, decimate_s=60.0, initial_heading_sigma=2 * DEG, store_gains=True
+    )
+    assert np.any(cov.schedule.mtype == R.TYPE_CODES["sun_heading"])
+    n = 60
+    mc = mc_.montecarlo(cov, tr, model, (), 29, np.arange(n), gains=gains)
+    inside, mean = _nees_inside(mc, n)
+    assert inside >= 0.8, mean
+    lo, hi = chi2.ppf([0.005, 0.995], n) / n
+    ratio2 = np.mean(mc.attitude_error[:, 1:, 2] ** 2, axis=0) / cov.attitude_sigma[::60][1:, 2] ** 2
+    assert lo * 0.8 < np.median(ratio2) < hi * 1.2
+
+
+def test_smoothed_monte_carlo_spread_within_its_chi_square_band():
+    # the per-history feedback smoother (gains mode) across the clone copies: the smoothed
+    # errors' sample variance against the covariance smoother's sigma^2, <= filtered, equal
+    # at the last sample
+    tr = _straight(600.0)
+    model = imu.ImuModel(accel_vrw=1.0 / 60.0)
+    sens = R.RoverSensors(sensors=("vo",), vo_dropout=0.2)
+    kw = dict(rover=sens, decimate_s=30.0, initial_heading_sigma=0.5 * DEG, initial_position_sigma=3.0)
+    cov = aiding.covariance(tr, model, (), smooth=True, store_gains=True, **kw)
+    n = 100
+    mc = mc_.montecarlo(cov, tr, model, (), 3, np.arange(n), gains="covariance", smooth=True)
+    s2 = cov.smoothed_position_sigma[::30][:, :2] ** 2
+    ratio = np.mean(mc.smoothed_position_error[:, :, :2] ** 2, axis=0) / s2
+    lo, hi = chi2.ppf([0.005, 0.995], n) / n
+    assert np.mean((ratio > lo) & (ratio < hi)) >= 0.9, ratio
+    assert np.array_equal(mc.smoothed_position_error[:, -1], mc.position_error[:, -1])
+    f2 = cov.position_sigma[::30][:, :2] ** 2
+    assert np.all(s2 <= f2 * (1 + 1e-9) + 1e-12)
+    # VO gives only relative steps, no absolute anchor: the smoother can do little for the
+    # position (2 % in variance here), unlike after a fix (tests/test_smoother.py)
+    assert 0.9 < np.mean(s2[1:-1, 0] / f2[1:-1, 0]) < 0.995
 
 
 def test_a_clone_needs_no_dynamics_and_a_known_source():

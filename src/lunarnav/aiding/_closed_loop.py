@@ -13,7 +13,10 @@ from; what they do to the navigation state is the same and lives here once:
   mechanise it with the strapdown engine's step (:func:`lunarnav.core._mechanization.advance`);
 * :func:`propagate_estimates` -- the slow states' estimates over one step (Gauss-Markov
   decay, integrating pairs such as the clock's bias and drift);
-* :func:`attitude_error_out` -- the attitude error in the error frame, the filters' output.
+* :func:`attitude_error_out` -- the attitude error in the error frame, the filters' output;
+* :func:`feed_back_clone`, :func:`take_clone` -- the visual odometry's clone of the pose
+  (position and ``C_ib`` at the baseline start, :mod:`lunarnav.aiding.rover`): corrected by
+  the clone states' estimates like the pose itself, re-taken at each baseline start.
 
 State layout (:mod:`lunarnav.aiding.states`): ``[dr_i 0:3, dv_i 3:6, psi_i 6:9, gyro bias
 9:12, gyro scale/non-orthogonality 12:18, accelerometer bias 18:21, accelerometer
@@ -24,7 +27,14 @@ from numba import njit
 
 from lunarnav.core import _mechanization as _mech
 
-__all__ = ["attitude_error_out", "feed_back", "imu_step", "propagate_estimates"]
+__all__ = [
+    "attitude_error_out",
+    "feed_back",
+    "feed_back_clone",
+    "imu_step",
+    "propagate_estimates",
+    "take_clone",
+]
 
 
 @njit(cache=True, inline="always")
@@ -115,3 +125,31 @@ def attitude_error_out(C, C_true, Cni, out):
     for a in range(3):
         out[a] = Cni[a, 0] * p0 + Cni[a, 1] * p1 + Cni[a, 2] * p2
     return 0
+
+
+@njit(cache=True, inline="always")
+def feed_back_clone(x, c0, pr, pC):
+    """Apply the clone states' estimate ``x[c0:c0+6]`` (``[dr, psi]`` of the cloned pose) to
+    the cloned position ``pr`` (3,) and attitude ``pC`` (3, 3), in place (as :func:`feed_back`
+    does to the pose; no surface projection: the clone is a past pose)."""
+    for a in range(3):
+        pr[a] -= x[c0 + a]
+    e00, e01, e02, e10, e11, e12, e20, e21, e22 = _mech.rodrigues(x[c0 + 3], x[c0 + 4], x[c0 + 5])
+    for j in range(3):
+        c0_, c1_, c2_ = pC[0, j], pC[1, j], pC[2, j]
+        pC[0, j] = e00 * c0_ + e01 * c1_ + e02 * c2_
+        pC[1, j] = e10 * c0_ + e11 * c1_ + e12 * c2_
+        pC[2, j] = e20 * c0_ + e21 * c1_ + e22 * c2_
+
+
+@njit(cache=True, inline="always")
+def take_clone(k, clone_steps, qi, r, C, pr, pC):
+    """At a baseline start ``clone_steps[qi] == k`` (end of the sample), clone the pose
+    ``r, C`` into ``pr, pC``; returns the next position in ``clone_steps``."""
+    if qi < clone_steps.shape[0] and clone_steps[qi] == k:
+        for a in range(3):
+            pr[a] = r[a]
+            for b in range(3):
+                pC[a, b] = C[a, b]
+        qi += 1
+    return qi

@@ -72,6 +72,7 @@ def gain_history(
     )
     Mg, Ma, gm_off = sensor[0], sensor[1], sensor[2]
     fb_sign, reset_step, reset_state = book[0], book[1], book[2]
+    clone_steps, c0 = book[7], book[8]
     phi, cpl, dt = dyn[4], dyn[6], dyn[8]
     gm, omega, radius, surface = const[0], const[1], const[2], const[3]
     n_steps = dth.shape[0]
@@ -89,6 +90,10 @@ def gain_history(
     mi = 0
     di = 0
     ri = 0
+    pr = r0.copy()  # the visual odometry's cloned pose (position, C_ib) and its sample
+    pC = C0.copy()
+    kc = 0
+    qi = 0
     gx, gy, gz = _mech.gravity(r[0], r[1], r[2], gm)
     for k in range(n_steps + 1):
         while ri < n_r and reset_step[ri] == k:
@@ -102,7 +107,10 @@ def gain_history(
                     res[mi] = 0.0
                     mi += 1
                     continue
-                y = _obs.evaluate(m_type[mi], r, v, C, r_src[mi], v_src[mi], no_h)
+                if _obs.is_relative(m_type[mi]):  # against the cloned pose
+                    y = _obs.relative_position_value(r, pr, pC, r_src[mi], (k - kc) * dt, no_h, no_h)
+                else:
+                    y = _obs.evaluate(m_type[mi], r, v, C, r_src[mi], v_src[mi], no_h)
                 hx = 0.0
                 for l in range(9):
                     hx += h_nav[mi, l] * x[l]
@@ -118,6 +126,8 @@ def gain_history(
                     x[i] += gains[mi, i] * rr
                 mi += 1
             gx, gy, gz = _loop.feed_back(x, r, v, C, est, fb_sign, surface, radius, omega, gm)
+            if c0 >= 0:
+                _loop.feed_back_clone(x, c0, pr, pC)
         if di < dec.shape[0] and dec[di] == k:
             e0, e1, e2 = r[0] - r_true[k, 0], r[1] - r_true[k, 1], r[2] - r_true[k, 2]
             f0 = v[0] - v_true[k, 0] + omega * e1
@@ -130,6 +140,9 @@ def gain_history(
             di += 1
         if k == n_steps:
             break
+        if qi < clone_steps.shape[0] and clone_steps[qi] == k:
+            kc = k
+        qi = _loop.take_clone(k, clone_steps, qi, r, C, pr, pC)  # a baseline start
         # ---- the compensated IMU step, the slow states' estimates (as the extended filter)
         gx, gy, gz = _loop.imu_step(
             dth[k], dvm[k], est, Mg, Ma, gm_off, eg, ea, r, v, C, gx, gy, gz, dt, gm, omega, radius, surface

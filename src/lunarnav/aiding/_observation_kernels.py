@@ -24,6 +24,9 @@ Row parameters ``rs, vs``:
   vertical relative to the Sun's known direction); the value is the azimuth of the body's
   forward axis ``b = C e_x``, ``atan2(b . e, b . n)``, ``e = n x u``, clockwise from north
   [rad]. The caller wraps its innovation to ``(-pi, pi]`` (:func:`wrap`);
+* ``vo_displacement``: ``rs`` the body axis at the baseline start (unit vector, body frame);
+  the value is measured against the filter's clone of the pose at the start
+  (:func:`relative_position_value`), not at one state;
 * ``star_attitude``: ``rs`` a star direction in body axes and ``vs`` an inertial unit
   vector perpendicular to its catalogue direction ``p`` with ``p x vs`` the attitude axis
   observed: the value ``-(C rs) . vs`` is zero at the true attitude and, to first order,
@@ -45,6 +48,9 @@ __all__ = [
     "body_velocity_value",
     "evaluate",
     "ground_velocity_value",
+    "is_relative",
+    "relative_position_value",
+    "relative_reference_jacobian",
     "range_rate_value",
     "range_value",
     "star_attitude_value",
@@ -63,6 +69,7 @@ _NHC_VERTICAL = TYPE_CODES["nhc_vertical"]
 _ZUPT = TYPE_CODES["zupt"]
 _SUN = TYPE_CODES["sun_heading"]
 _STAR = TYPE_CODES["star_attitude"]
+_VO = TYPE_CODES["vo_displacement"]
 _OMEGA = OMEGA_MOON
 
 
@@ -168,11 +175,69 @@ def star_attitude_value(r, v, C, rs, vs, hn):
 
 
 @njit(cache=True, inline="always")
+def relative_position_value(r, pr, pC, rs, dtb, hn, val):
+    """Visual odometry: the ground-fixed displacement since the clone along its body axis [m].
+
+    ``c . (Rz(-w dtb) r - pr)`` with ``c = pC rs`` the clone's body axis ``rs`` in inertial
+    axes, ``pr, pC`` the cloned position and ``C_ib`` at the baseline start, ``dtb`` the
+    baseline [s] (a ground-fixed point at ``r`` now was at ``Rz(-w dtb) r`` then). With
+    ``hn`` of size 9: the Jacobian on the current ``[dr, dv, psi]``, ``Rz(w dtb) c`` on ``dr``,
+    and into ``val`` (6,) the entries on the clone's ``dr`` (``-c``) and ``psi`` (``D x c``,
+    ``D = Rz r - pr``; ``c_nav = c + c x psi``), as :func:`lunarnav.aiding.rover.rover_rows`.
+    """
+    a = -_OMEGA * dtb
+    ca, sa = math.cos(a), math.sin(a)
+    c0 = pC[0, 0] * rs[0] + pC[0, 1] * rs[1] + pC[0, 2] * rs[2]
+    c1 = pC[1, 0] * rs[0] + pC[1, 1] * rs[1] + pC[1, 2] * rs[2]
+    c2 = pC[2, 0] * rs[0] + pC[2, 1] * rs[1] + pC[2, 2] * rs[2]
+    d0 = ca * r[0] - sa * r[1] - pr[0]
+    d1 = sa * r[0] + ca * r[1] - pr[1]
+    d2 = r[2] - pr[2]
+    if hn.shape[0] > 0:
+        hn[0], hn[1], hn[2] = ca * c0 + sa * c1, -sa * c0 + ca * c1, c2
+        for i in range(3, 9):
+            hn[i] = 0.0
+        val[0], val[1], val[2] = -c0, -c1, -c2
+        val[3] = d1 * c2 - d2 * c1
+        val[4] = d2 * c0 - d0 * c2
+        val[5] = d0 * c1 - d1 * c0
+    return c0 * d0 + c1 * d1 + c2 * d2
+
+
+@njit(cache=True, inline="always")
+def relative_reference_jacobian(val, dtb, hn):
+    """The visual odometry's Jacobian on the current ``[dr, dv, psi]`` from its row's entries
+    on the clone (``val[0:3] = -c`` at the reference trajectory): ``hn = Rz(w dtb) c``.
+
+    The extended filter uses the row as scheduled (linearised about the reference
+    trajectory, where its propagation is linearised too) rather than at its navigated
+    state: evaluated at the navigated pose, whose heading error the VO cannot see, the
+    relative-pose Jacobian and the propagation's disagree by that error, and the filter
+    gains heading information that is not there -- the EKF inconsistency of unobservable
+    directions (Huang, Mourikis & Roumeliotis 2010, Int. J. Robotics Research 29(5); Li &
+    Mourikis 2013, IJRR 32(6), MSCKF 2.0). Measured in ``docs/physics.md#aided-monte-carlo``.
+    """
+    a = _OMEGA * dtb
+    ca, sa = math.cos(a), math.sin(a)
+    c0, c1, c2 = -val[0], -val[1], -val[2]
+    hn[0], hn[1], hn[2] = ca * c0 - sa * c1, sa * c0 + ca * c1, c2
+    for i in range(3, 9):
+        hn[i] = 0.0
+
+
+@njit(cache=True, inline="always")
+def is_relative(ty):
+    """Whether rows of type ``ty`` measure against a cloned pose (:func:`relative_position_value`)."""
+    return ty == _VO
+
+
+@njit(cache=True, inline="always")
 def evaluate(ty, r, v, C, rs, vs, hn):
     """The measurement of type code ``ty`` at the state ``(r, v, C)`` (Jacobian into ``hn``).
 
-    Unknown codes (and ``zaru`` and ``vo_displacement``, covariance-only) return NaN (the
-    caller's schedule holds only registered codes).
+    Unknown codes, ``zaru`` (covariance-only) and ``vo_displacement`` (measured against the
+    cloned pose: :func:`relative_position_value`, which the caller dispatches to with
+    :func:`is_relative`) return NaN (the caller's schedule holds only registered codes).
     """
     if ty == _RANGE or ty == _PSEUDORANGE:
         return range_value(r, v, C, rs, vs, hn)

@@ -135,8 +135,13 @@ Rows = namedtuple("Rows", "step mtype idx val R usable r_src v_src")
 #: Sensor compensation: ``Mg`` (6, 3, 3), ``Ma`` (9, 3, 3) of :func:`lunarnav.core.lincov.param_matrices`,
 #: ``gm_off`` (2,) int64 first gyro/accel Gauss-Markov state (-1 absent).
 Sensor = namedtuple("Sensor", "Mg Ma gm_off")
-#: State bookkeeping: ``fb_sign`` (d,), ``reset_step, reset_state`` (n_r,) int64, ``reset_sigma`` (d,).
-Bookkeeping = namedtuple("Bookkeeping", "fb_sign reset_step reset_state reset_sigma")
+#: State bookkeeping: ``fb_sign`` (d,), ``reset_step, reset_state`` (n_r,) int64, ``reset_sigma`` (d,);
+#: the clone copies ``copy_step, copy_dst, copy_src`` (n_cp,) int64 (:mod:`lunarnav.aiding.states`),
+#: ``clone_steps`` (n_b,) int64 the baseline starts where the pose is cloned, ``clone0`` the
+#: first of the six clone states (``-1``: no visual odometry).
+Bookkeeping = namedtuple(
+    "Bookkeeping", "fb_sign reset_step reset_state reset_sigma copy_step copy_dst copy_src clone_steps clone0"
+)
 #: Scalars: ``gm`` [m^3/s^2], ``omega`` [rad/s], ``radius`` [m], ``surface`` (bool).
 Constants = namedtuple("Constants", "gm omega radius surface")
 
@@ -207,7 +212,8 @@ def _filter_history(
     r_true, v_true, Cni, dec, C_true = truth
     m_step, m_type, m_idx, m_val, m_R, m_ok, r_src, v_src = rows
     Mg, Ma, gm_off = sensor
-    fb_sign, reset_step, reset_state, reset_sigma = book
+    fb_sign, reset_step, reset_state, reset_sigma = book[0], book[1], book[2], book[3]
+    copy_step, copy_dst, copy_src, clone_steps, c0 = book[4], book[5], book[6], book[7], book[8]
     A, G, B, qin, phi, q, cpl, qx, dt = dyn
     gm, omega, radius, surface = const
     n_steps = dth.shape[0]
@@ -218,9 +224,15 @@ def _filter_history(
     PhT = np.zeros(d)
     K = np.zeros(d)
     Mh = np.zeros(d)
-    live = _kalman.live_states(P0, q, cpl, reset_state)
+    live = _kalman.live_states(P0, q, cpl, np.concatenate((reset_state, copy_dst)))
     hn = np.empty(9)
     vrow = np.empty(m_val.shape[1])
+    pr = r0.copy()  # the visual odometry's cloned pose (position, C_ib) and its sample
+    pC = C0.copy()
+    no_h = np.empty(0)
+    kc = 0
+    ci = 0
+    qi = 0
     r = r0.copy()
     v = v0.copy()
     C = C0.copy()
@@ -243,8 +255,12 @@ def _filter_history(
                     mi += 1
                     continue
                 # innovation at the navigated state: y = h(nav) + (augmented estimates) - z
-                y = _obs.evaluate(m_type[mi], r, v, C, r_src[mi], v_src[mi], hn)
                 vr = m_val[mi]
+                if _obs.is_relative(m_type[mi]):  # against the cloned pose; Jacobian: module docstring
+                    y = _obs.relative_position_value(r, pr, pC, r_src[mi], (k - kc) * dt, no_h, no_h)
+                    _obs.relative_reference_jacobian(vr, (k - kc) * dt, hn)
+                else:
+                    y = _obs.evaluate(m_type[mi], r, v, C, r_src[mi], v_src[mi], hn)
                 if _obs.state_dependent_entries(m_type[mi]):
                     for e in range(vrow.shape[0]):
                         vrow[e] = vr[e]
@@ -268,6 +284,8 @@ def _filter_history(
                     x[i] += K[i] * res
                 mi += 1
             gx, gy, gz = _loop.feed_back(x, r, v, C, est, fb_sign, surface, radius, omega, gm)
+            if c0 >= 0:
+                _loop.feed_back_clone(x, c0, pr, pC)
         if di < dec.shape[0] and dec[di] == k:
             e0, e1, e2 = r[0] - r_true[k, 0], r[1] - r_true[k, 1], r[2] - r_true[k, 2]
             f0 = v[0] - v_true[k, 0] + omega * e1
@@ -282,6 +300,11 @@ def _filter_history(
             di += 1
         if k == n_steps:
             break
+        # ---- the clone copies at the end of the sample (covariance and cloned pose)
+        ci = _kalman.copy_states(P, k, copy_step, copy_dst, copy_src, ci)
+        if qi < clone_steps.shape[0] and clone_steps[qi] == k:
+            kc = k
+        qi = _loop.take_clone(k, clone_steps, qi, r, C, pr, pC)
         # ---- the compensated IMU step, the slow states' estimates
         gx, gy, gz = _loop.imu_step(
             dth[k], dvm[k], est, Mg, Ma, gm_off, eg, ea, r, v, C, gx, gy, gz, dt, gm, omega, radius, surface
@@ -304,7 +327,8 @@ def row_parameters(sched, sources, track):
 
     Radio rows: the source's position and velocity [m, m/s]; rover rows: their axes and
     reference directions (:mod:`lunarnav.aiding._observation_kernels`), from the row's
-    ``axis`` and the true attitude and local level of its step.
+    ``axis`` and the true attitude and local level of its step; a visual-odometry row: its
+    body axis and, in ``vs[0]``, the sample its baseline started at (the clone's).
     """
     m = sched.step.size
     r_src, v_src = np.zeros((m, 3)), np.zeros((m, 3))
@@ -320,6 +344,12 @@ def row_parameters(sched, sources, track):
         axis_types = [codes[t] for t in ("odometer_speed", "nhc_lateral", "nhc_vertical", "zupt")]
         on = np.isin(ty, axis_types)
         r_src[rover[on]] = eye[ax[on]]
+        vo = ty == codes["vo_displacement"]
+        if vo.any():  # the start's body axis; vs[0] the baseline's start sample
+            st = sched.states
+            starts = np.unique(st.copy_step[st.copy_dst == st.index(_rover.VO_CLONE_STATES[0])])
+            r_src[rover[vo]] = eye[ax[vo]]
+            v_src[rover[vo], 0] = starts[np.searchsorted(starts, k[vo]) - 1]
         sun = ty == codes["sun_heading"]
         if sun.any():
             C_ni = track.C_nb[k[sun]] @ np.swapaxes(track.C_ib[k[sun]], -1, -2)  # rows e, n, u
@@ -412,6 +442,39 @@ def _factor(P):
     return V_ * np.sqrt(np.maximum(w_, 0.0))
 
 
+def _bookkeeping(st):
+    """:data:`Bookkeeping` of a state layout."""
+    clone0, steps = -1, np.zeros(0, np.int64)
+    if _rover.VO_CLONE_STATES[0] in st.names:
+        clone0 = st.index(_rover.VO_CLONE_STATES[0])
+        steps = np.unique(st.copy_step[st.copy_dst == clone0]).astype(np.int64)
+    return Bookkeeping(
+        st.feedback_sign,
+        st.reset_step,
+        st.reset_state,
+        st.reset_sigma,
+        st.copy_step,
+        st.copy_dst,
+        st.copy_src,
+        steps,
+        np.int64(clone0),
+    )
+
+
+def _relative_truth(truth, rows, dt, z):
+    """The visual odometry's true value on its rows of ``z`` (in place): the true ground-fixed
+    displacement over the baseline in the true start body axes
+    (:func:`lunarnav.aiding._observation_kernels.relative_position_value` at the truth)."""
+    r_true, C_true = truth.r_true, truth.C_ib
+    no_h, no_v = np.empty(0), np.empty(0)
+    for mi in np.flatnonzero(rows.mtype == _rover.TYPE_CODES["vo_displacement"]):
+        k = rows.step[mi]
+        k0 = int(rows.v_src[mi, 0])  # the baseline start (row_parameters)
+        z[mi] = _obs.relative_position_value(
+            r_true[k], r_true[k0], C_true[k0], rows.r_src[mi], (k - k0) * dt, no_h, no_v
+        )
+
+
 def _prepare(cov, track, model, sources, vertical):
     model = _imu.resolve_imu(model)
     sched = cov.schedule
@@ -431,7 +494,7 @@ def _prepare(cov, track, model, sources, vertical):
         ),
         Rows(sched.step, sched.mtype, sched.idx, sched.val, sched.R, sched.usable, r_src, v_src),
         Sensor(np.ascontiguousarray(Mg), np.ascontiguousarray(Ma), st.gm_offsets),
-        Bookkeeping(st.feedback_sign, st.reset_step, st.reset_state, st.reset_sigma),
+        _bookkeeping(st),
         dynamics(track, model, st, vertical),
         Constants(GM_MOON, OMEGA_MOON, float(np.linalg.norm(track.r_i[0])), vertical == "surface"),
         cov.P0,
@@ -450,6 +513,10 @@ def _observables(run, clock, master_seed, history, rover=None):
     )
     z = np.empty(sched.step.size)
     _observe(run.truth, run.rows, err.total, z)
+    if run.book.clone0 >= 0:  # visual odometry: against the true pose at the baseline start
+        rel = np.flatnonzero(sched.mtype == _rover.TYPE_CODES["vo_displacement"])
+        _relative_truth(run.truth, run.rows, float(run.dyn.dt), z)
+        z[rel] += err.total[rel]
     n_src = len(run.source_names)
     g0 = stream_generator(master_seed, history, n_src + 1)
     r0 = run.truth.r_true[0] + run.L0 @ g0.standard_normal(3)
@@ -726,11 +793,6 @@ def montecarlo(
     model = _imu.resolve_imu(model)
     clock = DEFAULT_CLOCK if clock is None else clock
     histories = np.atleast_1d(np.asarray(histories, np.int64))
-    if np.any(cov.schedule.mtype == _rover.TYPE_CODES["vo_displacement"]):
-        raise ValueError(
-            "aiding Monte Carlo: vo (a relative pose between cloned states) is not simulated yet; "
-            "fly it in the covariance analysis only"
-        )
     if np.any(cov.schedule.mtype == _rover.TYPE_CODES["zaru"]):
         raise ValueError(
             "aiding Monte Carlo: zaru is not simulated (its truth is the IMU's own gyro errors); "
