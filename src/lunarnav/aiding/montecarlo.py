@@ -30,7 +30,15 @@ constraint, ZUPT, Sun heading, star tracker, visual odometry) fly the same way: 
 measurement functions (body-axis ground velocity, heading, attitude) are evaluated at the
 true attitude of the track (``Truth.C_ib``) for the simulation and at the navigated one for
 the prediction; the Sun heading's innovation is wrapped to ``(-pi, pi]``. ZARU is not
-simulated (its truth is the IMU's own gyro errors): :func:`montecarlo` refuses it.
+simulated (its truth is the IMU's own gyro errors): :func:`montecarlo` refuses it. Visual
+odometry measures against the pose at its baseline's start: each history clones its
+navigated position and attitude there (and the EKF copies its covariance rows,
+:func:`lunarnav.aiding._kalman.copy_states`), corrects that clone by the clone states'
+estimates at every feedback, and predicts the displacement from it; the truth is the true
+ground-fixed displacement in the true start axes plus the vo stream's error. The EKF takes
+the VO row's Jacobian at the reference trajectory, where its propagation is linearised
+(:func:`lunarnav.aiding._observation_kernels.relative_reference_jacobian`: at the navigated
+pose it grew overconfident in the heading VO cannot see, ``docs/physics.md``).
 
 The odometer's model ``(1 + s) v_bx`` is bilinear in the scale factor and the velocity; the
 EKF linearises it at the navigated state (``h = (1 + s^) v_bx,nav``, entry ``v_bx,nav`` on

@@ -49,19 +49,30 @@ U = not verified, a placeholder):
     trackers quote 1-10 arcsec cross-boresight), every 10 s, boresight at the zenith, not
     used while the Sun is within ``star_sun_exclusion`` (30 deg, U) of the boresight.
 ``vo``
-    visual odometry as a body-velocity measurement over its baseline: the displacement over
-    ``vo_interval`` (10 s) divided by it, error proportional to the distance,
-    ``vo_fraction`` x speed per axis (1 %, the 1-2 % class of MER and Yutu, rover-anchors
-    sec. 1: U as a per-baseline white error), floored at 1 mm/s; ``vo_dropout`` (0-1) of
-    the baselines give no solution (every ``1 / vo_dropout``-th, a deterministic pattern,
-    so the covariance analysis stays reproducible). A white per-baseline error integrates
-    to ``p sqrt(d L)`` for baselines of length ``L``, below the ``p d`` a systematic VO
-    scale error would give: an optimistic model, said so (U).
+    visual odometry as a relative pose between cloned states (stochastic cloning,
+    Roumeliotis & Burdick 2002, ICRA; Mourikis & Roumeliotis 2007, ICRA): over each baseline
+    of ``vo_interval`` (10 s) from ``t0`` to ``t1`` the ground-fixed displacement in the
+    start's body axes, ``C_bi(t0) (Rz(-w (t1 - t0)) r_i(t1) - r_i(t0))`` (the Moon carries
+    the ground ~46 m in 10 s at the equator in inertial axes), one row per body axis. Its
+    Jacobian: ``Rz(w dt)^T``-turned start axis on ``dr(t1)``, minus the start axis on the
+    cloned ``dr(t0)`` and ``D x c`` on the cloned ``psi(t0)`` -- six augmented clone states
+    (:data:`VO_CLONE_STATES`) copied from ``dr, psi`` at the end of every baseline start
+    (:mod:`lunarnav.aiding.states`). Error per axis ``vo_fraction`` x the baseline's distance
+    (1 %, the 1-2 % class of MER and Yutu, rover-anchors sec. 1: U as a per-baseline white
+    error), floored at :data:`VO_FLOOR` x the baseline (1 mm/s, as the velocity rows before);
+    a baseline in which the rover does not move gives no row; ``vo_dropout`` (0-1) of the
+    others none (every ``1 / vo_dropout``-th, a deterministic pattern, so the covariance
+    analysis stays reproducible); a dropped baseline does not stretch the next one (the
+    pose is re-cloned at every start: :func:`vo_baselines`). The VO cannot see the heading:
+    a heading error turns the track (cross-track ``psi_0`` x distance from the start). A white
+    per-baseline error integrates to ``p sqrt(d L)`` for baselines of length ``L``, below the
+    ``p d`` a systematic VO scale error would give: still optimistic there, said so (U).
+    See ``docs/physics.md#visual-odometry-a-relative-pose-between-cloned-states``.
 
 The closed-loop Monte Carlo (:mod:`lunarnav.aiding.montecarlo`) flies every sensor but
-``zaru`` from the same measurement functions (:mod:`lunarnav.aiding._observation_kernels`);
-ZARU observes the gyro's own errors, whose truth lives in the IMU's increments, and is
-covariance-only.
+``zaru`` from the same measurement functions (:mod:`lunarnav.aiding._observation_kernels`;
+the VO against each history's clone of its navigated pose); ZARU observes the gyro's own
+errors, whose truth lives in the IMU's increments, and is covariance-only.
 """
 
 from __future__ import annotations

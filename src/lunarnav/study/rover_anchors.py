@@ -90,8 +90,9 @@ ANCHORS = (
         epoch="2013-12-20T00:00:00Z",
         architectures=("imu", "imu+vo", "imu+vo+nhc"),
         metric="end_percent",
-        assumptions="U: a STIM300-class IMU, VO 1 % of distance per 10-s baseline (white), "
-        "114 m at 0.05 m/s as one out-and-back",
+        assumptions="U: a STIM300-class IMU, VO 1 % of each 10-s baseline's distance per axis "
+        "(white), floored at 1 cm (1 mm/s, which rules at 0.05 m/s), 114 m at 0.05 m/s as one "
+        "out-and-back",
     ),
 )
 
