@@ -352,7 +352,8 @@ def _cf_report(path, tmp_path):
 
 
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")
-def test_rover_monte_carlo_case_products_are_cf_clean_and_hold_the_attitude_check(tmp_path):
+@pytest.mark.parametrize("arch", ["imu+odometry+nhc+sun", "imu+vo+sun"])
+def test_rover_monte_carlo_case_products_are_cf_clean_and_hold_the_attitude_check(tmp_path, arch):
     import xarray as xr
 
     from lunarnav.aiding import trades
@@ -360,7 +361,6 @@ def test_rover_monte_carlo_case_products_are_cf_clean_and_hold_the_attitude_chec
     from lunarnav.study import aiding_config as acfg
     from lunarnav.study import observables as sobs
 
-    arch = "imu+odometry+nhc+sun"
     config = {
         "epoch": "2026-01-08T00:00:00Z",  # daytime on the paper's circle (Sun 37 deg up)
         "scenarios": {"s": {"tracks": ["circle"], "duration_h": 0.25, "histories": 2}},
@@ -424,7 +424,11 @@ def test_rover_monte_carlo_case_products_are_cf_clean_and_hold_the_attitude_chec
     errors, report = _cf_report(odsp, tmp_path)
     assert not errors and report["high_count"] == 0 and report["medium_count"] == 0
     ods = xr.open_dataset(odsp, decode_times=False)
-    assert set(ods["odometer_speed_source"].values.astype(str)) == {"odometry"}
+    if "odometry" in arch:
+        assert set(ods["odometer_speed_source"].values.astype(str)) == {"odometry"}
+    else:  # the cloned relative pose: a displacement [m] per start body axis
+        assert set(ods["vo_displacement_source"].values.astype(str)) == {"vo"}
+        assert ods["vo_displacement_value"].attrs["units"] == "m"
     assert ods["sun_heading_value"].attrs["units"] == "rad"
     back = sobs.read_observables(ods, arch, 3, tr.dt)
     want = mc_.observables(
