@@ -10,6 +10,8 @@ to. Each row carries
   state, ``idx = -1`` unused; radio rows: column 0 the rover clock bias (ranges) or drift
   (rates), column 1 the source's range-bias / signal-in-space process, column 2 its
   satellite-clock process (:meth:`lunarnav.aiding.measurements.LinkModel.processes`);
+  visual-odometry rows: columns 0-5 the clone of ``dr, psi`` at the baseline start
+  (:mod:`lunarnav.aiding.rover`);
 * ``mtype``: the type code of :data:`lunarnav.aiding.measurements.TYPE_CODES` (the Monte
   Carlo kernel predicts the measurement by dispatching on it);
 * ``R``: the white-noise variance; ``usable``: whether the filter processes it.
