@@ -13,45 +13,15 @@ to both engines.
 
 import math
 
+import numpy as np
 from numba import njit
 
+from lunarnav.core._extrema_kernel import fold_extrema, horizontal_value
 from lunarnav.core._mechanization import advance, gravity
 
-
-@njit(cache=True, fastmath=False)
-def _extrema_update(stat_f, stat_i, v, k, e, n, u):  # pragma: no cover - compiled
-    """Fold sample ``k`` of variable ``v`` into its running first maxima (exact arithmetic).
-
-    Compiled on its own *without* fast-math (LLVM inlines it keeping its instructions' flags),
-    so ``e*e + n*n`` and the comparisons are those of
-    :func:`lunarnav.core._extrema_kernel.error_extrema`: the same first maxima, bit for bit.
-    ``stat_f[v]``: |e|, |n|, |u|, e^2 + n^2, e and n at the horizontal maximum;
-    ``stat_i[v]``: their samples (the last two share the horizontal one).
-    """
-    a = abs(e)
-    if a > stat_f[v, 0]:
-        stat_f[v, 0] = a
-        stat_i[v, 0] = k
-    a = abs(n)
-    if a > stat_f[v, 1]:
-        stat_f[v, 1] = a
-        stat_i[v, 1] = k
-    a = abs(u)
-    if a > stat_f[v, 2]:
-        stat_f[v, 2] = a
-        stat_i[v, 2] = k
-    r = e * e + n * n
-    if r > stat_f[v, 3]:
-        stat_f[v, 3] = r
-        stat_f[v, 4] = e
-        stat_f[v, 5] = n
-        stat_i[v, 3] = k
-
-
-@njit(cache=True, fastmath=False)
-def _hypot(e, n):  # pragma: no cover - compiled
-    """``hypot`` as :func:`lunarnav.core._extrema_kernel.error_extrema` takes it (no fast-math)."""
-    return math.hypot(e, n)
+#: Samples whose errors are folded into the statistics at a time (a 18-kB buffer that stays in
+#: the L1 cache; :func:`lunarnav.core._extrema_kernel.fold_extrema`).
+BLOCK = 256
 
 
 @njit(cache=True, fastmath=False)
@@ -190,8 +160,10 @@ def strapdown_history(
 
     The navigated state and the error of the sample stay in local variables; every
     ``stride``-th sample's errors are written to ``out_*`` (cast to their dtype, float32 or
-    float64: numba's cast rounds to nearest like numpy's ``astype``), and every sample
-    updates the full-rate statistics (:func:`_extrema_update`, exact arithmetic). Variables
+    float64: numba's cast rounds to nearest like numpy's ``astype``), and every sample's errors
+    go into a block buffer of :data:`BLOCK` samples that is folded into the full-rate
+    statistics when full (:func:`lunarnav.core._extrema_kernel.fold_extrema`, exact
+    arithmetic, the maxima in registers). Variables
     whose ``out_*`` has no rows are not stored (their statistics still are). White noise drawn
     here follows numpy's fill order of an (n_steps, 3) array (step-major, x y z) with
     numba's bit-identical port of numpy's ziggurat, so it equals
@@ -217,20 +189,34 @@ def strapdown_history(
     rx, ry, rz = r0[0], r0[1], r0[2]
     vx, vy, vz = v0[0], v0[1], v0[2]
     gx, gy, gz = gravity(rx, ry, rz, gm)
+    buf = np.empty((BLOCK, 9))  # the errors of the current block of samples
+    n_buf = 0
+    k_buf = 0  # sample index of buf[0]
+    order = np.argsort(check_idx)  # checkpoints in time order (any order, repeats allowed)
+    j_check = 0
+    next_check = check_idx[order[0]] if n_checks > 0 else -1
     for k in range(n_steps + 1):
         # ---- errors at sample k (navigated minus truth, error frame), kept in registers
         c = (c00, c01, c02, c10, c11, c12, c20, c21, c22)
         re, rn, ru, ve, vn, vu, ae, an, au = navigation_errors(
             rx, ry, rz, vx, vy, vz, c, k, r_true, v_true, C_true, C_ni, omega
         )
-        _extrema_update(stat_f, stat_i, 0, k, re, rn, ru)
-        _extrema_update(stat_f, stat_i, 1, k, ve, vn, vu)
-        _extrema_update(stat_f, stat_i, 2, k, ae, an, au)
-        for j in range(n_checks):
-            if check_idx[j] == k:
-                _put(at_check, 0, j, re, rn, ru)
-                _put(at_check, 1, j, ve, vn, vu)
-                _put(at_check, 2, j, ae, an, au)
+        buf[n_buf, 0], buf[n_buf, 1], buf[n_buf, 2] = re, rn, ru
+        buf[n_buf, 3], buf[n_buf, 4], buf[n_buf, 5] = ve, vn, vu
+        buf[n_buf, 6], buf[n_buf, 7], buf[n_buf, 8] = ae, an, au
+        n_buf += 1
+        if n_buf == BLOCK or k == n_steps:
+            for v in range(3):
+                fold_extrema(buf, n_buf, 3 * v, k_buf, stat_f[v], stat_i[v])
+            k_buf += n_buf
+            n_buf = 0
+        while k == next_check:
+            j = order[j_check]
+            _put(at_check, 0, j, re, rn, ru)
+            _put(at_check, 1, j, ve, vn, vu)
+            _put(at_check, 2, j, ae, an, au)
+            j_check += 1
+            next_check = check_idx[order[j_check]] if j_check < n_checks else -1
         if k == next_store:
             if keep_r:
                 out_r[j_store, 0], out_r[j_store, 1], out_r[j_store, 2] = re, rn, ru
@@ -279,5 +265,5 @@ def strapdown_history(
         )  # fmt: skip
     for v in range(3):
         # the horizontal maximum's value is hypot at its sample (as error_extrema reports it)
-        stat_f[v, 3] = _hypot(stat_f[v, 4], stat_f[v, 5])
+        stat_f[v, 3] = horizontal_value(stat_f[v])
     return j_store
