@@ -14,7 +14,8 @@ history's whole series through it, and the strapdown kernel
 samples at a time. It is compiled without fast-math, so ``e*e + n*n`` and the comparisons are
 exact wherever it is called from. The running maxima live in locals (registers) within a
 block and the updates are selects, not branches: folding them into memory sample by sample
-inside the mechanization loop made the kernel 25-30 % slower (``benchmarks/ceiling.py --vs``).
+inside the mechanization loop made the kernel 25-30 % slower (measured in
+``docs/architecture.md``, "The engine's loop").
 """
 
 import math
