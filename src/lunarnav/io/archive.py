@@ -159,6 +159,7 @@ def read_batch_index(path):
 
 
 #: Stored error variable -> the prefix of its states in a covariance (as the LinCov ENU states).
+_HTE = ("history", "time", "enu")
 _STATE_PREFIX = {"position_error": "position", "velocity_error": "velocity", "attitude_error": "attitude"}
 
 
@@ -199,11 +200,12 @@ def sample_covariance(batch_paths, spacing_s=COVARIANCE_SPACING_S):
                     return None
                 t_cov = t[keep]
                 names = [f"{_STATE_PREFIX[v]}_{a}" for v in stored for a in ENU]
+            # each variable read whole, then the covariance times taken in memory: netCDF4's
+            # read of a list of indices costs ten times the whole variable's
             x = np.concatenate(
                 [
-                    np.asarray(
-                        b[v].isel(time=keep).sel(enu=list(ENU)).transpose("history", "time", "enu").values,
-                        float,
+                    np.ascontiguousarray(
+                        b[v].load().isel(time=keep).sel(enu=list(ENU)).transpose(*_HTE).values, float
                     )
                     for v in stored
                 ],
