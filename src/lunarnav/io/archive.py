@@ -158,8 +158,9 @@ def read_batch_index(path):
         raise damaged(path, f"unreadable: {type(exc).__name__}: {exc}") from None
 
 
-#: Stored error variable -> the prefix of its states in a covariance (as the LinCov ENU states).
+#: The order of a batch's stored errors in the sample covariance.
 _HTE = ("history", "time", "enu")
+#: Stored error variable -> the prefix of its states in a covariance (as the LinCov ENU states).
 _STATE_PREFIX = {"position_error": "position", "velocity_error": "velocity", "attitude_error": "attitude"}
 
 
