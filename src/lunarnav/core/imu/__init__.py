@@ -12,70 +12,14 @@ The names below are the package's public interface (``lunarnav.core.imu.<name>``
 is defined once, in the module named.
 """
 
-from lunarnav.core.imu.covariance import sensor_error_covariance
-from lunarnav.core.imu.model import (
-    ENGINEERING_KEYS,
-    D,
-    F,
-    ImuModel,
-    accel_error_matrix,
-    corrupt,
-    gyro_error_matrix,
-    misalignment_matrix,
-    nonorthogonality_matrix,
-)
-from lunarnav.core.imu.noise import (
-    CONSTANT_PARAMETERS,
-    OTHER_STREAMS,
-    STREAM_ACCEL_GM,
-    STREAM_ACCEL_WHITE,
-    STREAM_CONSTANTS,
-    STREAM_GYRO_GM,
-    STREAM_GYRO_WHITE,
-    STREAM_INITIAL,
-    STREAM_MEASUREMENTS,
-    STREAMS,
-    ImuErrors,
-    ImuNoise,
-    ar1_filter,
-    generator,
-    history_seed,
-    sample_errors,
-    sample_noise,
-    seed_material,
-)
-from lunarnav.core.imu.presets import PRESETS, PRODUCTS, resolve_imu
+from lunarnav.core.imu import covariance as _covariance
+from lunarnav.core.imu import model as _model
+from lunarnav.core.imu import noise as _noise
+from lunarnav.core.imu import presets as _presets
+from lunarnav.core.imu.covariance import *  # noqa: F403 - the package re-exports each module's __all__
+from lunarnav.core.imu.model import *  # noqa: F403
+from lunarnav.core.imu.noise import *  # noqa: F403
+from lunarnav.core.imu.presets import *  # noqa: F403
 
-__all__ = [
-    "ImuModel",
-    "PRESETS",
-    "ENGINEERING_KEYS",
-    "resolve_imu",
-    "STREAM_CONSTANTS",
-    "STREAM_GYRO_WHITE",
-    "STREAM_ACCEL_WHITE",
-    "STREAM_GYRO_GM",
-    "STREAM_ACCEL_GM",
-    "STREAMS",
-    "OTHER_STREAMS",
-    "STREAM_MEASUREMENTS",
-    "STREAM_INITIAL",
-    "CONSTANT_PARAMETERS",
-    "history_seed",
-    "generator",
-    "seed_material",
-    "ImuErrors",
-    "sample_errors",
-    "D",
-    "F",
-    "nonorthogonality_matrix",
-    "misalignment_matrix",
-    "gyro_error_matrix",
-    "accel_error_matrix",
-    "ImuNoise",
-    "sample_noise",
-    "corrupt",
-    "sensor_error_covariance",
-    "ar1_filter",
-    "PRODUCTS",
-]
+#: Every public name of the four modules, each listed once, in its own module.
+__all__ = [*_covariance.__all__, *_model.__all__, *_noise.__all__, *_presets.__all__]
