@@ -231,7 +231,9 @@ def strapdown_history(
             last[1, 0], last[1, 1], last[1, 2] = ve, vn, vu
             last[2, 0], last[2, 1], last[2, 2] = ae, an, au
             break
-        # ---- corrupted increments: gyro, then accelerometer
+        # ---- corrupted increments: gyro, then accelerometer. Written out for each sensor: one
+        # inline helper for both (arrays and the noise generator as its arguments) made the
+        # kernel 8-9 % slower, measured on 2026-12-20 as in docs/architecture.md
         ax, ay, az = sensor_increment(T_g, d_g, dt, dtheta_b[k, 0], dtheta_b[k, 1], dtheta_b[k, 2])
         if has_gg:
             ax += gm_g[k, 0] * dt
