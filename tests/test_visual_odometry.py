@@ -326,3 +326,33 @@ def test_a_clone_needs_no_dynamics_and_a_known_source():
     with pytest.raises(ValueError, match="copies unknown state"):
         clone = _states.AugmentedState("c", "m", 0.0, copies="x")
         _states.layout(imu.resolve_imu("tactical-grade"), 1.0, [clone])
+
+
+def test_products_without_vo_are_unchanged_by_the_wider_rows(monkeypatch):
+    # the rows gained two unused extra columns (K_EXTRA 4 -> 6, idx -1) and the layout empty
+    # copy arrays: an architecture without vo gives the same bits as with the rows cut back
+    # to four columns -- covariance, smoother, and both Monte Carlo modes
+    tr = _track("circle", 600.0)
+    model = imu.resolve_imu("paper-best-case")
+    sens = R.RoverSensors(sensors=("odometry", "nhc"))
+    real = _schedule.schedule
+
+    def four(*a, **k):
+        sc = real(*a, **k)
+        assert np.all(sc.idx[:, 4:] == -1) and sc.states.copy_step.size == 0
+        idx, val = np.ascontiguousarray(sc.idx[:, :4]), np.ascontiguousarray(sc.val[:, :4])
+        return dataclasses.replace(sc, idx=idx, val=val)
+
+    kw = dict(rover=sens, decimate_s=60.0, smooth=True, store_gains=True)
+    runs = []
+    for patch in (False, True):
+        if patch:
+            monkeypatch.setattr(aiding._schedule, "schedule", four)
+        cov = aiding.covariance(tr, model, (), **kw)
+        own = mc_.montecarlo(cov, tr, model, (), 4, np.arange(3))
+        lin = mc_.montecarlo(cov, tr, model, (), 4, np.arange(3), gains="covariance", smooth=True)
+        runs.append(
+            (cov.P, cov.P_smoothed, own.position_error, lin.position_error, lin.smoothed_position_error)
+        )
+    for a, b in zip(*runs):
+        assert np.array_equal(a, b)
