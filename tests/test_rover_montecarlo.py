@@ -1,7 +1,8 @@
 """The rover's own sensors in the closed-loop Monte Carlo (lunarnav.aiding.montecarlo):
 measurement functions against the covariance analysis' rows (numerical Jacobians at the
 truth), NEES in its chi-square band, a Sun heading update against the posterior sigma,
-odometry against scale factor x distance, and the odometer's slip bursts (truth only)."""
+odometry against scale factor x distance, the odometer's slip bursts (truth only) and the
+ZARU on the history's own gyro output against the closed-form bias posterior."""
 
 import dataclasses
 import math
@@ -15,7 +16,7 @@ from lunarnav.aiding import covariance as aiding
 from lunarnav.aiding import montecarlo as mc_
 from lunarnav.aiding import rover as R
 from lunarnav.core import imu, tracks
-from lunarnav.core.constants import DEG, HOUR
+from lunarnav.core.constants import DEG, HOUR, OMEGA_MOON
 from lunarnav.core.frames import rotvec_to_dcm
 from lunarnav.sky import geometry as sky
 
@@ -306,12 +307,108 @@ def test_slip_burst_keys_reach_the_monte_carlo_of_a_case():
     assert "\n" not in str(exc.value)
 
 
-def test_zaru_is_refused_by_the_monte_carlo_in_one_line():
-    tr = _track("static", 60.0)
-    cov = aiding.covariance(tr, NAV, (), rover=R.RoverSensors(sensors=("zupt", "zaru")))
-    with pytest.raises(ValueError, match="zaru is not simulated") as exc:
-        mc_.montecarlo(cov, tr, NAV, (), 1, [0])
-    assert "\n" not in str(exc.value)
+def _stop_track(T=600.0, stop=200.0, length=60.0):
+    spec = tracks.preset("circle", duration=T, stop_times=(stop,), stop_length=length, stop_ramp=20.0)
+    return tracks.make_track(spec, tracks.time_grid(T, 1.0))
+
+
+def test_zaru_innovation_is_zero_for_a_perfect_gyro_and_has_the_covariance_row_as_jacobian():
+    # a gyro at rest without errors reads the Moon's rate in body axes: the ZARU innovation
+    # (measured minus predicted) is zero at the truth; its numerical derivatives on psi
+    # (C_nav = exp(-[psi x]) C) and on the filter's bias estimate (error = true - estimate:
+    # d/d b^ = -h) are the covariance analysis' row
+    from lunarnav.aiding import _closed_loop as L
+    from lunarnav.core import lincov
+
+    tr = _stop_track()
+    model = imu.ImuModel(gyro_bias=1e-5, gyro_scale_factor=1e-3)
+    cov = aiding.covariance(tr, model, (), rover=R.RoverSensors(sensors=("zaru",)))
+    sch = cov.schedule
+    rows = np.flatnonzero(sch.mtype == R.TYPE_CODES["zaru"])
+    assert rows.size == 3 * 61
+    rs, vs = mc_.row_parameters(sch, (), tr)
+    Mg = np.ascontiguousarray(lincov.param_matrices()[0])
+    gm_off = sch.states.gm_offsets
+    d = sch.states.n_state
+    dth = np.ascontiguousarray(tr.dtheta_b)
+    hn = np.empty(9)
+    for mi in rows[::7]:
+        k, a = sch.step[mi], sch.axis[mi]
+        kz = int(vs[mi, 0])
+        assert tr.speed[kz] == 0.0 and tr.speed[kz + 1] == 0.0  # the interval lies in the stop
+        C = tr.C_ib[k]
+
+        def f(C_nav, est, z=dth[kz, a], r=tr.r_i[k], v=tr.v_i[k], p=rs[mi], q=vs[mi]):
+            return L.zaru_innovation(z, dth, est, Mg, gm_off, r, v, C_nav, p, q, 1.0, hn)
+
+        est0 = np.zeros(d)
+        assert abs(f(C, est0)) < 1e-9 * OMEGA_MOON  # the increments' rounding
+        np.testing.assert_allclose(hn, sch.h_nav[mi], rtol=1e-9, atol=1e-20)
+        eps = 1e-3
+        num = [
+            (f(rotvec_to_dcm(-eps * e) @ C, est0) - f(rotvec_to_dcm(eps * e) @ C, est0)) / (2 * eps)
+            for e in np.eye(3)
+        ]
+        np.testing.assert_allclose(num, sch.h_nav[mi, 6:9], rtol=1e-6, atol=1e-16)
+        for j, v in zip(sch.idx[mi], sch.val[mi]):
+            if j < 0:
+                continue
+            est = est0.copy()
+            est[j] = 1e-6
+            # the bias and Gauss-Markov entries exactly; the scale factor's on the measured
+            # increment (the Moon's rate at rest): the row's w_b
+            assert (f(C, est) - f(C, est0)) / 1e-6 == pytest.approx(-v, rel=1e-6, abs=1e-15)
+
+
+@pytest.mark.parametrize("gains", mc_.GAIN_MODES)
+@pytest.mark.parametrize(
+    "sensors, arw",
+    [(("zaru",), 0.0), (("zaru",), 2.9e-6), (("zupt", "zaru"), 2.9e-6)],
+    ids=["zaru-gyro-bias-only", "zaru-bias+paper-ARW", "zupt+zaru-bias+paper-ARW"],
+)
+def test_zaru_stop_collapses_the_gyro_bias_to_the_closed_form(gains, sensors, arw):
+    # one 60-s stop of N = 61 ZARU epochs of noise sigma. imu+zaru: the z-bias posterior is
+    # 1 / sqrt(1 / prior^2 + N / (sigma^2 + ARW^2 / dt)) in the covariance analysis (the ARW
+    # of the paper IMU: R = 12.9 ARW^2 / dt). imu+zupt+zaru: the ZUPT sees the heading the
+    # z-bias drove while driving, so the covariance analysis' sigma is below that closed form.
+    # In both the Monte Carlo's bias estimation error (true - estimate) has the covariance
+    # analysis' sigma (chi-square band), no mean, and the horizontal NEES is in its 95 % band
+    tr = _stop_track()
+    prior, sig = 1e-5, 1e-5
+    model = imu.ImuModel(gyro_bias=prior, gyro_arw=arw)
+    sens = R.RoverSensors(sensors=sensors, zaru_sigma=(sig, sig, sig))
+    cov = aiding.covariance(tr, model, (), rover=sens, decimate_s=30.0, store_gains=True)
+    sch = cov.schedule
+    N = int(np.sum((sch.mtype == R.TYPE_CODES["zaru"]) & (sch.axis == 2)))
+    assert N == 61
+    post = 1.0 / math.sqrt(1.0 / prior**2 + N / (sig**2 + arw**2 / 1.0))
+    st = sch.states
+    ib = [st.index(f"gyro_bias_{a}") for a in "xyz"]
+    sb = np.sqrt(np.stack([cov.P[:, i, i] for i in ib], -1))
+    before, after = cov.t_cov < 200.0, cov.t_cov > 260.0
+    np.testing.assert_allclose(sb[before], prior, rtol=1e-12)
+    if "zupt" in sensors:
+        assert np.all(sb[after, 2] < post)
+    else:
+        np.testing.assert_allclose(sb[after, 2], post, rtol=1e-5)
+    assert post < 0.2 * prior
+    n = 200
+    mc = mc_.montecarlo(cov, tr, model, (), 21, np.arange(n), gains=gains)
+    true = imu.sample_errors(model, 21, np.arange(n)).gyro_bias
+    e = true[:, None, :] - mc.gyro_bias_estimate
+    lo, hi = _chi2_band(n)
+    for j in np.flatnonzero(after):
+        for a in range(3):
+            assert lo < np.mean(e[:, j, a] ** 2) / sb[j, a] ** 2 < hi, (cov.t_cov[j], a)
+            assert abs(e[:, j, a].mean()) < 3 * sb[j, a] / math.sqrt(n)
+    # horizontal NEES after the stop (99 % band of the mean over n histories). Before the stop
+    # the errors of a gyro-bias-only IMU are three random numbers per history, so every epoch
+    # is the same draw (this seed's x/y biases have mean squares 1.09 and 1.18 sigma^2: the
+    # IMU-only NEES 2.45); the one epoch at the restart (t = 270 s) is over the band with the
+    # ZUPT alone as well (a pre-existing feature of the ZUPT on this IMU, not the ZARU's)
+    lo, hi = mc_.nees_band(n, level=0.99)
+    mean = np.mean(mc.nees[:, after], axis=0)
+    assert np.mean((mean >= lo) & (mean <= hi)) >= 0.8, mean
 
 
 def test_rover_observables_replay_the_monte_carlo_bit_for_bit():
@@ -337,6 +434,38 @@ def test_rover_observables_replay_the_monte_carlo_bit_for_bit():
             (obs.value - obs.noise - obs.source_error)[odo], tr.speed[obs.step[odo]], atol=1e-9
         )
         assert np.all(obs.source[odo] == -1) and not np.any(obs.clock_error)
+
+
+@pytest.mark.parametrize("gains", mc_.GAIN_MODES)
+def test_zaru_observables_replay_the_monte_carlo_bit_for_bit(gains):
+    # the ZARU's value is the history's gyro output plus the ZARU's own noise: the replay
+    # (filter_history on the same increments) reproduces the Monte Carlo, observables() draws
+    # the same values, and value - noise - gyro error = the Moon's rate in true body axes
+    from lunarnav.core import strapdown
+
+    tr = _stop_track()
+    model = imu.ImuModel(gyro_bias=1e-5, gyro_arw=2.9e-6)
+    sens = R.RoverSensors(sensors=("zupt", "zaru"), zaru_sigma=(1e-5, 1e-5, 1e-5))
+    cov = aiding.covariance(tr, model, (), rover=sens, decimate_s=60.0, store_gains=True)
+    hs = [0, 3]
+    mc = mc_.montecarlo(cov, tr, model, (), 8, hs, keep_observables=True, gains=gains)
+    errors, dth, dvm = mc_._sample_increments(tr, model, 8, np.asarray(hs))
+    C0 = strapdown.initial_attitude(tr, errors)
+    w = np.array([0.0, 0.0, OMEGA_MOON])
+    for b, obs in enumerate(mc.observables):
+        sol = mc_.filter_history(cov, tr, model, (), dth[b], dvm[b], obs, C0[b], gains=gains)
+        assert np.array_equal(sol.position_error, mc.position_error[b])
+        assert np.array_equal(sol.attitude_error, mc.attitude_error[b])
+        again = mc_.observables(cov, tr, model, (), 8, hs[b])
+        assert np.array_equal(again.value, obs.value)
+        z = obs.mtype == R.TYPE_CODES["zaru"]
+        ax = cov.schedule.axis[z]
+        moon = np.einsum("nji,j->ni", tr.C_ib[obs.step[z]], w)[np.arange(ax.size), ax]
+        np.testing.assert_allclose((obs.value - obs.noise - obs.source_error)[z], moon, rtol=0, atol=1e-15)
+        # the gyro error part: the history's bias on that axis plus the white ARW of the interval
+        resid = obs.source_error[z] - errors.gyro_bias[b, ax]
+        assert abs(resid.std() / (2.9e-6) - 1.0) < 0.15
+        assert abs(obs.noise[z].std() / 1e-5 - 1.0) < 0.15
 
 
 def _cf_report(path, tmp_path):

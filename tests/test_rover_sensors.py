@@ -180,7 +180,8 @@ def test_rover_case_resolves_and_reports_percent_of_distance():
         100 * row["horizontal_3sigma_final_m"] / d, rel=1e-6
     )
     assert res["imu+odometry+nhc"].position_sigma[-1, 0] < res["imu"].position_sigma[-1, 0]
-    # the Monte Carlo flies rover architectures (tests/test_rover_montecarlo.py), not zaru
+    # the Monte Carlo flies rover architectures (tests/test_rover_montecarlo.py), zaru too,
+    # but only architectures of the case
     mc = {**case, "montecarlo": {"architectures": ["imu+odometry+nhc"], "tracks": ["circle"]}}
     acfg.resolve_cases({**base, "aiding": {"cases": {"c": mc}}})
     zaru = {
@@ -188,8 +189,10 @@ def test_rover_case_resolves_and_reports_percent_of_distance():
         "architectures": ["imu", "imu+zupt+zaru"],
         "montecarlo": {"architectures": ["imu+zupt+zaru"], "tracks": ["circle"]},
     }
-    with pytest.raises(ValueError, match=r"montecarlo.architectures: .*zaru is covariance-only") as exc:
-        acfg.resolve_cases({**base, "aiding": {"cases": {"c": zaru}}})
+    acfg.resolve_cases({**base, "aiding": {"cases": {"c": zaru}}})
+    other = {**zaru, "montecarlo": {"architectures": ["imu+zupt"], "tracks": ["circle"]}}
+    with pytest.raises(ValueError, match=r"montecarlo.architectures: must be IMU architectures") as exc:
+        acfg.resolve_cases({**base, "aiding": {"cases": {"c": other}}})
     assert "\n" not in str(exc.value)
 
 

@@ -13,7 +13,10 @@ from; what they do to the navigation state is the same and lives here once:
   mechanise it with the strapdown engine's step (:func:`lunarnav.core._mechanization.advance`);
 * :func:`propagate_estimates` -- the slow states' estimates over one step (Gauss-Markov
   decay, integrating pairs such as the clock's bias and drift);
-* :func:`attitude_error_out` -- the attitude error in the error frame, the filters' output.
+* :func:`attitude_error_out` -- the attitude error in the error frame, the filters' output;
+* :func:`zaru_innovation` -- a ZARU row's innovation: the history's own gyro output over
+  the row's interval, compensated as :func:`imu_step` compensates it (:func:`gyro_error_estimate`),
+  less the Moon's rate in the navigated body axes.
 
 State layout (:mod:`lunarnav.aiding.states`): ``[dr_i 0:3, dv_i 3:6, psi_i 6:9, gyro bias
 9:12, gyro scale/non-orthogonality 12:18, accelerometer bias 18:21, accelerometer
@@ -22,9 +25,18 @@ scale/non-orthogonality 21:30, ...]``.
 
 from numba import njit
 
+from lunarnav.aiding import _kalman
+from lunarnav.aiding import _observation_kernels as _obs
 from lunarnav.core import _mechanization as _mech
 
-__all__ = ["attitude_error_out", "feed_back", "imu_step", "propagate_estimates"]
+__all__ = [
+    "attitude_error_out",
+    "feed_back",
+    "gyro_error_estimate",
+    "imu_step",
+    "propagate_estimates",
+    "zaru_innovation",
+]
 
 
 @njit(cache=True, inline="always")
@@ -83,6 +95,55 @@ def imu_step(dth_k, dvm_k, est, Mg, Ma, gm_off, eg, ea, r, v, C, gx, gy, gz, dt,
         dt, gm, omega, radius, surface,
     )  # fmt: skip
     return gx, gy, gz
+
+
+@njit(cache=True, inline="always")
+def gyro_error_estimate(dth_k, est, Mg, gm_off, a, dt):
+    """The estimated gyro error [rad] on body axis ``a`` of one step's angle increment
+    ``dth_k`` (3,) [rad]: the same compensation :func:`imu_step` removes (bias, scale factor
+    and non-orthogonality on the measured increment, Gauss-Markov bias), for the ZARU."""
+    e = est[9 + a] * dt
+    for j in range(6):
+        pj = est[12 + j]
+        if pj != 0.0:
+            e += pj * (Mg[j, a, 0] * dth_k[0] + Mg[j, a, 1] * dth_k[1] + Mg[j, a, 2] * dth_k[2])
+    if gm_off[0] >= 0:
+        e += est[gm_off[0] + a] * dt
+    return e
+
+
+@njit(cache=True, inline="always")
+def zaru_innovation(z, dth, est, Mg, gm_off, r, v, C, rs, vs, dt, hn):
+    """A ZARU row's measured minus predicted [rad/s]: the gyro output ``z`` of the row's
+    interval ``dth[int(vs[0])]`` less its estimated errors, less the Moon's rate in the
+    navigated body axes (:func:`lunarnav.aiding._observation_kernels.zaru_value`); with
+    ``hn`` (9,) the row's Jacobian on ``[dr, dv, psi]`` (``c x w`` on ``psi``)."""
+    y = z - gyro_error_estimate(dth[int(vs[0])], est, Mg, gm_off, int(vs[1]), dt) / dt
+    y -= _obs.zaru_value(r, v, C, rs, vs, hn)
+    if hn.shape[0] > 0:
+        for a in range(6, 9):
+            hn[a] = -hn[a]
+    return y
+
+
+@njit(cache=True, inline="always")
+def zaru_update(z, dth, est, Mg, gm_off, r, v, C, rs, vs, dt, hn, x, idx, val, R, P, PhT, K, Mh, live):
+    """The extended filter's sequential update on one ZARU row (:func:`zaru_innovation`): the
+    residual less the row's ``h x`` of the epoch's estimate ``x`` so far, Joseph update of
+    ``P`` (:func:`lunarnav.aiding._kalman.joseph_update`), ``x += K res``."""
+    y = zaru_innovation(z, dth, est, Mg, gm_off, r, v, C, rs, vs, dt, hn)
+    hx = 0.0
+    for a in range(9):
+        hx += hn[a] * x[a]
+    for e in range(idx.shape[0]):
+        j = idx[e]
+        if j >= 0:
+            hx += val[e] * x[j]
+    res = y - hx
+    _kalman.joseph_update(P, hn, idx, val, R, PhT, K, Mh, live)
+    for i in range(x.shape[0]):
+        x[i] += K[i] * res
+    return 0
 
 
 @njit(cache=True, inline="always")

@@ -25,15 +25,19 @@ from numba import njit
 
 from lunarnav.aiding import _closed_loop as _loop
 from lunarnav.aiding import _observation_kernels as _obs
+from lunarnav.aiding.measurements import TYPE_CODES
 from lunarnav.core import _mechanization as _mech
 
 __all__ = ["gain_history"]
 
+_ZARU = TYPE_CODES["zaru"]
+
 
 @njit(cache=True, nogil=True, fastmath=True)
 def gain_history(
-    dth, dvm, truth, rows, h_nav, gains, z, sensor, book, dyn, const, r0, v0, C0, out_r, out_v, out_a, res
-):
+    dth, dvm, truth, rows, h_nav, gains, z, sensor, book, dyn, const, r0, v0, C0, out_r, out_v, out_a, res,
+    out_g,
+):  # fmt: skip
     """One closed-loop history with shared gains.
 
     Parameters
@@ -59,6 +63,11 @@ def gain_history(
     res : (m,) [m or m/s]
         Output: the sequential residual of every row (0 for unusable rows); the epoch's
         correction is ``sum_rows gains[row] * res[row]`` (what the smoother needs).
+    out_g : (n_dec, 3) [rad/s]
+        Output: the gyro bias estimate at the output samples.
+
+    A ZARU row's innovation is measured minus predicted
+    (:func:`lunarnav.aiding._closed_loop.zaru_innovation`), the sign of its row.
     """
     r_true, v_true, Cni, dec, C_true = truth[0], truth[1], truth[2], truth[3], truth[4]
     m_step, m_type, m_idx, m_val, m_ok, r_src, v_src = (
@@ -102,6 +111,23 @@ def gain_history(
                     res[mi] = 0.0
                     mi += 1
                     continue
+                if m_type[mi] == _ZARU:
+                    # measured minus predicted: the compensated gyro output less the Moon's rate
+                    y = _loop.zaru_innovation(
+                        z[mi], dth, est, Mg, gm_off, r, v, C, r_src[mi], v_src[mi], dt, no_h
+                    )
+                    hx = 0.0
+                    for l in range(9):
+                        hx += h_nav[mi, l] * x[l]
+                    for e in range(m_idx.shape[1]):
+                        j = m_idx[mi, e]
+                        if j >= 0:
+                            hx += m_val[mi, e] * x[j]
+                    res[mi] = y - hx
+                    for i in range(d):
+                        x[i] += gains[mi, i] * res[mi]
+                    mi += 1
+                    continue
                 y = _obs.evaluate(m_type[mi], r, v, C, r_src[mi], v_src[mi], no_h)
                 hx = 0.0
                 for l in range(9):
@@ -127,6 +153,8 @@ def gain_history(
                 out_r[di, a] = Cni[k, a, 0] * e0 + Cni[k, a, 1] * e1 + Cni[k, a, 2] * e2
                 out_v[di, a] = Cni[k, a, 0] * f0 + Cni[k, a, 1] * f1 + Cni[k, a, 2] * f2
             _loop.attitude_error_out(C, C_true[k], Cni[k], out_a[di])
+            for a in range(3):
+                out_g[di, a] = est[9 + a]
             di += 1
         if k == n_steps:
             break

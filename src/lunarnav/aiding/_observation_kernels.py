@@ -24,6 +24,11 @@ Row parameters ``rs, vs``:
   vertical relative to the Sun's known direction); the value is the azimuth of the body's
   forward axis ``b = C e_x``, ``atan2(b . e, b . n)``, ``e = n x u``, clockwise from north
   [rad]. The caller wraps its innovation to ``(-pi, pi]`` (:func:`wrap`);
+* ``zaru``: ``rs`` the body axis (unit vector, body frame), the value the Moon's rate
+  along it, ``w . (C rs)`` [rad/s] (what a gyro at rest reads without errors); ``vs[0]``
+  the IMU interval whose gyro output the row uses, ``vs[1]`` the axis index (the caller
+  compensates that output with its gyro-error estimates: the row is measured minus
+  predicted, :mod:`lunarnav.aiding.rover`);
 * ``star_attitude``: ``rs`` a star direction in body axes and ``vs`` an inertial unit
   vector perpendicular to its catalogue direction ``p`` with ``p x vs`` the attitude axis
   observed: the value ``-(C rs) . vs`` is zero at the true attitude and, to first order,
@@ -51,6 +56,7 @@ __all__ = [
     "state_dependent_entries",
     "sun_heading_value",
     "wrap",
+    "zaru_value",
 ]
 
 _RANGE = TYPE_CODES["range"]
@@ -61,6 +67,7 @@ _ODOMETER = TYPE_CODES["odometer_speed"]
 _NHC_LATERAL = TYPE_CODES["nhc_lateral"]
 _NHC_VERTICAL = TYPE_CODES["nhc_vertical"]
 _ZUPT = TYPE_CODES["zupt"]
+_ZARU = TYPE_CODES["zaru"]
 _SUN = TYPE_CODES["sun_heading"]
 _STAR = TYPE_CODES["star_attitude"]
 _VO = TYPE_CODES["vo_velocity"]
@@ -128,6 +135,23 @@ def ground_velocity_value(r, v, C, rs, vs, hn):
 
 
 @njit(cache=True, inline="always")
+def zaru_value(r, v, C, rs, vs, hn):
+    """The Moon's rate along the body axis ``rs``: ``w . c``, ``c = C rs`` [rad/s] (ZARU).
+
+    Jacobian on ``psi`` of this value: ``w x c`` (``c_nav = c + c x psi``), none on position
+    and velocity.
+    """
+    c0 = C[0, 0] * rs[0] + C[0, 1] * rs[1] + C[0, 2] * rs[2]
+    c1 = C[1, 0] * rs[0] + C[1, 1] * rs[1] + C[1, 2] * rs[2]
+    c2 = C[2, 0] * rs[0] + C[2, 1] * rs[1] + C[2, 2] * rs[2]
+    if hn.shape[0] > 0:
+        for a in range(6):
+            hn[a] = 0.0
+        hn[6], hn[7], hn[8] = -_OMEGA * c1, _OMEGA * c0, 0.0
+    return _OMEGA * c2
+
+
+@njit(cache=True, inline="always")
 def sun_heading_value(r, v, C, rs, vs, hn):
     """Heading [rad] of the body's forward axis in the level frame of north ``rs``, up ``vs``.
 
@@ -172,8 +196,10 @@ def star_attitude_value(r, v, C, rs, vs, hn):
 def evaluate(ty, r, v, C, rs, vs, hn):
     """The measurement of type code ``ty`` at the state ``(r, v, C)`` (Jacobian into ``hn``).
 
-    Unknown codes (and ``zaru``, covariance-only) return NaN (the caller's schedule holds
-    only registered codes).
+    Unknown codes return NaN (the caller's schedule holds only registered codes). ``zaru``
+    is not dispatched here: its innovation also needs the IMU's increment and compensation
+    (:func:`lunarnav.aiding._closed_loop.zaru_innovation`; its value at a state is
+    :func:`zaru_value`), and the kernels' other rows keep their compiled code unchanged.
     """
     if ty == _RANGE or ty == _PSEUDORANGE:
         return range_value(r, v, C, rs, vs, hn)

@@ -63,7 +63,7 @@ class MeasurementErrors:
         return self.noise + self.source + self.clock
 
 
-def measurement_errors(sched, n_sources, clock, master_seed, history, dt, rover=None):
+def measurement_errors(sched, n_sources, clock, master_seed, history, dt, rover=None, gyro_arw=0.0):
     """Error parts of every scheduled measurement of one history: true augmented states + noise.
 
     Source ``j`` draws from ``SeedSequence(seed, spawn_key=(history, STREAM_MEASUREMENTS, j))``:
@@ -81,6 +81,9 @@ def measurement_errors(sched, n_sources, clock, master_seed, history, dt, rover=
     dt : float [s]
     rover : lunarnav.aiding.rover.RoverSensors or None
         Truth-only options of the rover sensors (the odometer's slip bursts); None: none.
+    gyro_arw : float [rad/sqrt(s)]
+        The IMU's angle random walk: the part of a ZARU row's sigma that is the gyro's own
+        noise, already in the IMU increments (the ZARU's own noise is the rest).
 
     Returns
     -------
@@ -135,11 +138,11 @@ def measurement_errors(sched, n_sources, clock, master_seed, history, dt, rover=
         pos = np.searchsorted(steps, sched.step[sel])
         is_rate = sched.idx[sel, 0] == cd
         clk_err[sel] = np.where(is_rate, val_d[pos], val_b[pos])
-    rover_errors(sched, n_sources, master_seed, history, dt, rover, noise, src_err)
+    rover_errors(sched, n_sources, master_seed, history, dt, rover, noise, src_err, gyro_arw)
     return MeasurementErrors(noise, src_err, clk_err)
 
 
-def rover_errors(sched, n_sources, master_seed, history, dt, rover, noise, sensor_err):
+def rover_errors(sched, n_sources, master_seed, history, dt, rover, noise, sensor_err, gyro_arw=0.0):
     """The rover sensors' part of :func:`measurement_errors` (in place on rows with source -1).
 
     Sensor ``i`` of :data:`lunarnav.aiding.rover.SENSORS` draws from source index
@@ -150,7 +153,11 @@ def rover_errors(sched, n_sources, master_seed, history, dt, rover, noise, senso
     ``R``). Slip bursts (``rover.slip_bursts``, stream ``(..., n_sources + 4, 1)``): the number
     of bursts over the run ``~ Poisson(rate T)``, their starts uniform over it; at each
     odometer row inside ``[start, start + duration)`` of at least one burst the odometer
-    over-reads by ``fraction v_bx``.
+    over-reads by ``fraction v_bx``. ZARU rows (stream ``n_sources + 4 + 3``): one normal per
+    row times the ZARU's own sigma ``sqrt(sigma^2 - gyro_arw^2 / dt)`` (the row's sigma less
+    the gyro's white noise, which the IMU increments carry); the gyro's error over the row's
+    interval (its ``source`` part) is added by :mod:`lunarnav.aiding.montecarlo` from the
+    history's increments.
 
     Parameters
     ----------
@@ -159,6 +166,7 @@ def rover_errors(sched, n_sources, master_seed, history, dt, rover, noise, senso
     dt : float [s]
     rover : lunarnav.aiding.rover.RoverSensors or None
     noise, sensor_err : (m,) arrays, written on the rover rows
+    gyro_arw : float [rad/sqrt(s)]
     """
     rows = np.flatnonzero(sched.source < 0)
     if rows.size == 0:
@@ -184,7 +192,10 @@ def rover_errors(sched, n_sources, master_seed, history, dt, rover, noise, senso
                     sched.step[-1] * dt,
                     stream_generator(master_seed, history, j, 1),
                 ) * (rover.odometer_slip_fraction * speed)
-        noise[sel] = sched.sigma[sel] * gen.standard_normal(sel.size)
+        sig = sched.sigma[sel]
+        if name == "zaru":
+            sig = np.sqrt(np.maximum(sig**2 - gyro_arw**2 / dt, 0.0))
+        noise[sel] = sig * gen.standard_normal(sel.size)
 
 
 def slip_bursts(rover, t, duration, gen):

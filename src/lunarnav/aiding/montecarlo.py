@@ -29,8 +29,17 @@ The rover's own sensors (:mod:`lunarnav.aiding.rover`: odometer, non-holonomic
 constraint, ZUPT, Sun heading, star tracker, visual odometry) fly the same way: their
 measurement functions (body-axis ground velocity, heading, attitude) are evaluated at the
 true attitude of the track (``Truth.C_ib``) for the simulation and at the navigated one for
-the prediction; the Sun heading's innovation is wrapped to ``(-pi, pi]``. ZARU is not
-simulated (its truth is the IMU's own gyro errors): :func:`montecarlo` refuses it.
+the prediction; the Sun heading's innovation is wrapped to ``(-pi, pi]``. The ZARU's
+measurement is the history's own gyro output over the row's IMU interval
+(:func:`zaru_interval`; the increment the mechanisation integrates) plus the ZARU's own noise;
+the filter compensates it with its gyro-error estimates as the mechanisation does and
+subtracts the Moon's rate in its navigated body axes
+(:func:`lunarnav.aiding._closed_loop.zaru_innovation`, measured minus predicted, the sign of
+the covariance row), so its error is the true gyro bias (and scale factor x the Moon's rate)
+plus that interval's ARW -- the model of the covariance rows (:mod:`lunarnav.aiding.rover`,
+which also says how the correlation of that ARW with the attitude is treated: ignored,
+negligible where ``R >> ARW^2 / dt``). The Observables' ``source_error`` of a ZARU row is the
+gyro's error over its interval, its ``noise`` the ZARU's own.
 
 The odometer's model ``(1 + s) v_bx`` is bilinear in the scale factor and the velocity; the
 EKF linearises it at the navigated state (``h = (1 + s^) v_bx,nav``, entry ``v_bx,nav`` on
@@ -60,7 +69,9 @@ measurement errors from ``SeedSequence(seed, spawn_key=(history, STREAM_MEASUREM
 * ``n_sources + 4 + i``: rover sensor ``i`` of :data:`lunarnav.aiding.rover.SENSORS`
   (odometry 0, nhc 1, zupt 2, zaru 3, sun 4, star 5, vo 6): first the truth of its
   augmented state (the odometer scale factor, from its prior sigma), then one normal per
-  row in schedule order; ``(..., n_sources + 4, 1)`` the odometer's slip bursts.
+  row in schedule order (the ZARU, ``i = 3``: its own noise ``zaru_sigma``, the gyro's
+  white noise being in the IMU increments); ``(..., n_sources + 4, 1)`` the odometer's slip
+  bursts.
 
 Runs without rover sensors draw exactly what they drew before (bit-identical results).
 """
@@ -89,7 +100,7 @@ from lunarnav.aiding.measurement_errors import (
     slip_bursts,
     stream_generator,
 )
-from lunarnav.aiding.measurements import DEFAULT_CLOCK
+from lunarnav.aiding.measurements import DEFAULT_CLOCK, TYPE_CODES
 from lunarnav.core import _mechanization as _mech
 from lunarnav.core import imu as _imu
 from lunarnav.core import lincov as _lincov
@@ -116,6 +127,8 @@ __all__ = [
     "sample_process",
     "slip_bursts",
 ]
+
+_ZARU = TYPE_CODES["zaru"]
 
 #: Where the Monte Carlo's Kalman gains come from (``montecarlo(..., gains=...)``): ``own``, the
 #: extended Kalman filter (each history propagates and updates its own covariance, Jacobians
@@ -169,6 +182,10 @@ class MonteCarlo:
         The fixed-interval RTS-smoothed solution of each history (``smooth=True``, gains
         mode ``covariance``; :func:`lunarnav.aiding.smoother.feedback_smooth`) minus the
         truth, same frame as ``position_error``.
+    gyro_bias_estimate : (n_hist, n_dec, 3) [rad/s] or None
+        The filter's estimate of the gyro's random-constant bias (body axes) at the output
+        samples; the true bias is the history's ``ImuErrors`` (true minus estimate: the
+        bias estimation error, e.g. after a ZARU).
     """
 
     history: np.ndarray
@@ -181,6 +198,7 @@ class MonteCarlo:
     gains: str = "own"
     smoothed_position_error: np.ndarray | None = None
     smoothed_velocity_error: np.ndarray | None = None
+    gyro_bias_estimate: np.ndarray | None = None
 
 
 @njit(cache=True, nogil=True)
@@ -191,19 +209,22 @@ def _observe(truth, rows, z_err, z):
     no_h = np.empty(0)
     for mi in range(step.shape[0]):
         k = step[mi]
-        f = _obs.evaluate(mtype[mi], r_true[k], v_true[k], C_true[k], r_src[mi], v_src[mi], no_h)
+        if mtype[mi] == _ZARU:
+            f = _obs.zaru_value(r_true[k], v_true[k], C_true[k], r_src[mi], v_src[mi], no_h)
+        else:
+            f = _obs.evaluate(mtype[mi], r_true[k], v_true[k], C_true[k], r_src[mi], v_src[mi], no_h)
         z[mi] = f + z_err[mi]
     return 0
 
 
 @njit(cache=True, nogil=True, fastmath=True)
 def _filter_history(
-    dth, dvm, truth, rows, z, sensor, book, dyn, const, r0, v0, C0, P0, out_r, out_v, out_P, out_a
+    dth, dvm, truth, rows, z, sensor, book, dyn, const, r0, v0, C0, P0, out_r, out_v, out_P, out_a, out_g
 ):
     """One closed-loop history on IMU increments ``dth, dvm`` (n_steps, 3) [rad, m/s] and
     measurements ``z`` (m,); outputs the errors ``out_r, out_v`` (n_dec, 3), the position
-    covariance ``out_P`` (n_dec, 3, 3) and the attitude error ``out_a`` (n_dec, 3) at the
-    output samples."""
+    covariance ``out_P`` (n_dec, 3, 3), the attitude error ``out_a`` (n_dec, 3) and the gyro
+    bias estimate ``out_g`` (n_dec, 3) [rad/s] at the output samples."""
     r_true, v_true, Cni, dec, C_true = truth
     m_step, m_type, m_idx, m_val, m_R, m_ok, r_src, v_src = rows
     Mg, Ma, gm_off = sensor
@@ -240,6 +261,13 @@ def _filter_history(
                 x[i] = 0.0
             while mi < n_m and m_step[mi] == k:
                 if not m_ok[mi]:
+                    mi += 1
+                    continue
+                if m_type[mi] == _ZARU:
+                    _loop.zaru_update(
+                        z[mi], dth, est, Mg, gm_off, r, v, C, r_src[mi], v_src[mi], dt, hn, x,
+                        m_idx[mi], m_val[mi], m_R[mi], P, PhT, K, Mh, live,
+                    )  # fmt: skip
                     mi += 1
                     continue
                 # innovation at the navigated state: y = h(nav) + (augmented estimates) - z
@@ -279,6 +307,8 @@ def _filter_history(
                 for b in range(3):
                     out_P[di, a, b] = P[a, b]
             _loop.attitude_error_out(C, C_true[k], Cni[k], out_a[di])
+            for a in range(3):
+                out_g[di, a] = est[9 + a]
             di += 1
         if k == n_steps:
             break
@@ -304,7 +334,8 @@ def row_parameters(sched, sources, track):
 
     Radio rows: the source's position and velocity [m, m/s]; rover rows: their axes and
     reference directions (:mod:`lunarnav.aiding._observation_kernels`), from the row's
-    ``axis`` and the true attitude and local level of its step.
+    ``axis`` and the true attitude and local level of its step; ZARU rows: the body axis and
+    ``(interval, axis, 0)`` (:func:`zaru_interval`).
     """
     m = sched.step.size
     r_src, v_src = np.zeros((m, 3)), np.zeros((m, 3))
@@ -327,6 +358,11 @@ def row_parameters(sched, sources, track):
             C_ni = track.C_nb[k[sun]] @ np.swapaxes(track.C_ib[k[sun]], -1, -2)  # rows e, n, u
             r_src[rover[sun]] = C_ni[:, 1, :]
             v_src[rover[sun]] = C_ni[:, 2, :]
+        zaru = ty == codes["zaru"]
+        if zaru.any():
+            r_src[rover[zaru]] = eye[ax[zaru]]
+            v_src[rover[zaru], 0] = zaru_interval(track, k[zaru])
+            v_src[rover[zaru], 1] = ax[zaru]
         star = ty == codes["star_attitude"]
         if star.any():
             a = ax[star]
@@ -334,6 +370,22 @@ def row_parameters(sched, sources, track):
             r_src[rover[star]] = np.einsum("nji,nj->ni", track.C_ib[k[star]], p)  # C_true^T p
             v_src[rover[star]] = q
     return np.ascontiguousarray(r_src), np.ascontiguousarray(v_src)
+
+
+def zaru_interval(track, step):
+    """The IMU interval (n,) int64 whose gyro output a ZARU row at sample ``step`` (n,) uses.
+
+    The interval that ends at the row's sample (the data a causal filter has then) while
+    the rover was at rest over it; at the first sample of a stop (the interval before it
+    still moving: raised-cosine ramp) the one that starts there; at the last sample of the
+    track, the one that ends there. So the interval lies inside the stop unless the stop is a
+    single sample.
+    """
+    step = np.asarray(step, np.int64)
+    last = track.t.size - 1
+    before = np.maximum(step - 1, 0)
+    rest_before = (step >= 1) & (track.speed[before] <= _rover.AT_REST)
+    return np.where(rest_before | (step == last), before, step).astype(np.int64)
 
 
 @dataclass(frozen=True)
@@ -406,6 +458,8 @@ class _Run:
     La: np.ndarray
     t: np.ndarray
     source_names: tuple
+    gyro_arw: float = 0.0
+    zaru: tuple | None = None  # ZARU rows: (row, interval, axis, true body rate [rad/s]) (n,) each
 
 
 def _factor(P):
@@ -422,6 +476,9 @@ def _prepare(cov, track, model, sources, vertical):
     dec = np.searchsorted(track.t, cov.t_cov).astype(np.int64)
     sources = list(sources)
     r_src, v_src = row_parameters(sched, sources, track)
+    zr = np.flatnonzero(sched.mtype == _ZARU)
+    zk, za = v_src[zr, 0].astype(np.int64), sched.axis[zr]
+    zaru = (zr, zk, za, track.dtheta_b[zk, za] / float(track.dt)) if zr.size else None
     return _Run(
         sched,
         Truth(
@@ -442,14 +499,21 @@ def _prepare(cov, track, model, sources, vertical):
         _factor(cov.attitude_extra),
         np.asarray(track.t, float),
         tuple(s.name for s in sources),
+        float(model.gyro_arw),
+        zaru,
     )
 
 
-def _observables(run, clock, master_seed, history, rover=None):
+def _observables(run, clock, master_seed, history, rover=None, dth=None):
     sched = run.sched
+    dt = float(run.dyn.dt)
     err = measurement_errors(
-        sched, len(run.source_names), clock, master_seed, history, float(run.dyn.dt), rover=rover
+        sched, len(run.source_names), clock, master_seed, history, dt, rover=rover, gyro_arw=run.gyro_arw
     )
+    if run.zaru is not None:
+        # the ZARU's truth is the history's own gyro output: its error over the row's interval
+        row, kz, ax, w_true = run.zaru
+        err.source[row] += np.asarray(dth)[kz, ax] / dt - w_true
     z = np.empty(sched.step.size)
     _observe(run.truth, run.rows, err.total, z)
     n_src = len(run.source_names)
@@ -480,13 +544,19 @@ def _observables(run, clock, master_seed, history, rover=None):
     )
 
 
-def observables(cov, track, model, sources, master_seed, history, clock=None, vertical="surface", rover=None):
+def observables(
+    cov, track, model, sources, master_seed, history, clock=None, vertical="surface", rover=None, dtheta=None
+):
     """The simulated measurements of one history, exactly as :func:`montecarlo` feeds its filter.
 
     Parameters
     ----------
     cov, track, model, sources, clock, vertical, rover : as for :func:`montecarlo`
     master_seed, history : int
+    dtheta : (n_steps, 3) [rad] or None
+        The history's measured angle increments, which a ZARU row's value is made of (only
+        read when the schedule has ZARU rows); None: drawn as :func:`montecarlo` draws them
+        by default (pass the replayed ones for a Monte Carlo on ``increments``).
 
     Returns
     -------
@@ -494,7 +564,9 @@ def observables(cov, track, model, sources, master_seed, history, clock=None, ve
     """
     clock = DEFAULT_CLOCK if clock is None else clock
     run = _prepare(cov, track, model, sources, vertical)
-    return _observables(run, clock, master_seed, history, rover)
+    if run.zaru is not None and dtheta is None:
+        dtheta = _sample_increments(track, _imu.resolve_imu(model), master_seed, np.array([history]))[1][0]
+    return _observables(run, clock, master_seed, history, rover, dtheta)
 
 
 @dataclass(frozen=True)
@@ -526,9 +598,12 @@ def _apply_attitude_error(C0, psi):
     return rotvec_to_dcm(-np.asarray(psi, float)) @ C0
 
 
-def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P, out_a, shared=None, res=None):
+def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P, out_a, shared=None, res=None, out_g=None):
     """One history: the extended filter (``shared`` None) or, with ``shared = (h_nav, gains)``,
-    the linearised filter on the covariance analysis' gains (residuals into ``res`` (m,))."""
+    the linearised filter on the covariance analysis' gains (residuals into ``res`` (m,)); the
+    gyro bias estimates into ``out_g`` (n_dec, 3) (None: not kept)."""
+    if out_g is None:
+        out_g = np.zeros_like(out_a)
     if shared is not None:
         _gain_filter.gain_history(
             np.ascontiguousarray(dth, dtype=float),
@@ -549,6 +624,7 @@ def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P, out_a, share
             out_v,
             out_a,
             res,
+            out_g,
         )
         return
     _filter_history(
@@ -569,6 +645,7 @@ def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P, out_a, share
         out_v,
         out_P,
         out_a,
+        out_g,
     )
 
 
@@ -728,11 +805,6 @@ def montecarlo(
     model = _imu.resolve_imu(model)
     clock = DEFAULT_CLOCK if clock is None else clock
     histories = np.atleast_1d(np.asarray(histories, np.int64))
-    if np.any(cov.schedule.mtype == _rover.TYPE_CODES["zaru"]):
-        raise ValueError(
-            "aiding Monte Carlo: zaru is not simulated (its truth is the IMU's own gyro errors); "
-            "fly it in the covariance analysis only"
-        )
     run = _prepare(cov, track, model, sources, vertical)
     dec = run.truth.dec
     n_hist = histories.size
@@ -740,6 +812,7 @@ def montecarlo(
     out_v = np.zeros((n_hist, dec.size, 3))
     out_P = np.zeros((n_hist, dec.size, 3, 3))
     out_a = np.zeros((n_hist, dec.size, 3))
+    out_g = np.zeros((n_hist, dec.size, 3))
     kept = [None] * n_hist
     inc = increments or (lambda h: _sample_increments(track, model, master_seed, h))
     m = run.sched.step.size
@@ -749,7 +822,7 @@ def montecarlo(
         out_sv = np.zeros((n_hist, dec.size, 3))
 
     def one(i, dth, dvm, C0):
-        obs = _observables(run, clock, master_seed, histories[i], rover)
+        obs = _observables(run, clock, master_seed, histories[i], rover, dth)
         res = np.zeros(m)
         C0 = _apply_attitude_error(C0, obs.initial_attitude_error)
         _run_history(
@@ -766,6 +839,7 @@ def montecarlo(
             out_a[i],
             shared,
             res,
+            out_g[i],
         )
         if smooth:
             _smoother.feedback_smooth(sg, res, run.truth.Cni[dec], out_r[i], out_v[i], out_sr[i], out_sv[i])
@@ -809,6 +883,7 @@ def montecarlo(
         gains=gains,
         smoothed_position_error=out_sr if smooth else None,
         smoothed_velocity_error=out_sv if smooth else None,
+        gyro_bias_estimate=out_g,
     )
 
 

@@ -37,7 +37,19 @@ U = not verified, a placeholder):
     zero angular rate while stopped: the gyro output minus the Moon's rate in body axes
     observes the gyro biases (and the attitude through the Moon's rate), 0.01 rad/s on x, y
     and 0.0025 rad/s on z (V: ``corenav`` parameters.yaml), plus the gyro's own white
-    noise ``ARW^2 / dt``.
+    noise ``ARW^2 / dt``. The row is written as *measured minus predicted*: the gyro output
+    over one IMU interval ``dtheta~ / dt`` compensated with the estimated gyro errors, less
+    the Moon's rate ``w`` in the navigated body axes, errs by
+    ``d + m_g + s_g w_b + (c x w) . psi + w_g / dt`` (``c`` the body axis in frame ``i``;
+    ``C_bi,nav w = C_bi w - C_bi [w x] psi``), so its entries are ``+1`` on the gyro bias and
+    Gauss-Markov bias, ``w_b`` on the scale factor (sensor errors are true minus estimated)
+    and ``C_bi [w x]`` on ``psi``. The ARW sample ``w_g`` of that interval also drove the
+    attitude (``psi' = psi - C e_g``, cross-covariance ``-C ARW^2`` with the row's noise):
+    the covariance analysis ignores that correlation. Using it would remove at most the
+    fraction ``(ARW^2 / dt) / R`` of one step's attitude noise ``ARW^2 dt`` per update, and
+    it biases the filter's own covariance only through the ``psi`` entries (``OMEGA_MOON``
+    class), so it is negligible wherever ``R = zaru_sigma^2 + ARW^2 / dt >> ARW^2 / dt``
+    (``docs/physics.md#aided-monte-carlo``).
 ``sun``
     Sun-sensor heading while the Sun is above ``sun_mask`` (and below ``sun_max_elevation``:
     at the zenith the Sun's azimuth fixes no heading); heading error ``= (C_ni psi)_up``,
@@ -58,10 +70,9 @@ U = not verified, a placeholder):
     to ``p sqrt(d L)`` for baselines of length ``L``, below the ``p d`` a systematic VO
     scale error would give: an optimistic model, said so (U).
 
-The closed-loop Monte Carlo (:mod:`lunarnav.aiding.montecarlo`) flies every sensor but
-``zaru`` from the same measurement functions (:mod:`lunarnav.aiding._observation_kernels`);
-ZARU observes the gyro's own errors, whose truth lives in the IMU's increments, and is
-covariance-only.
+The closed-loop Monte Carlo (:mod:`lunarnav.aiding.montecarlo`) flies every sensor from
+the same measurement functions (:mod:`lunarnav.aiding._observation_kernels`); the ZARU's
+truth is the IMU's own gyro output, taken from the history's increments.
 """
 
 from __future__ import annotations
@@ -76,7 +87,7 @@ from lunarnav.aiding.measurements import MEASUREMENT_KINDS as _KINDS
 from lunarnav.aiding.measurements import TYPE_CODES as _TYPES
 from lunarnav.core.constants import DEG, OMEGA_MOON
 
-__all__ = ["SENSORS", "SENSOR_OF_CODE", "TYPE_CODES", "RoverSensors", "rover_rows"]
+__all__ = ["AT_REST", "SENSORS", "SENSOR_OF_CODE", "TYPE_CODES", "RoverSensors", "rover_rows"]
 
 #: The rover sensors, in the order of their rows.
 SENSORS = ("odometry", "nhc", "zupt", "zaru", "sun", "star", "vo")
@@ -87,7 +98,7 @@ TYPE_CODES = {ty: _TYPES[ty] for s in SENSORS for ty in _KINDS[s]}
 #: The sensor each rover type code belongs to (its Monte Carlo stream, :mod:`lunarnav.aiding.montecarlo`).
 SENSOR_OF_CODE = {_TYPES[ty]: s for s in SENSORS for ty in _KINDS[s]}
 #: Speed below which the rover counts as stopped [m/s] (tracks park exactly: 0).
-_AT_REST = 1e-6
+AT_REST = 1e-6
 
 
 @dataclass(frozen=True)
@@ -221,7 +232,7 @@ def rover_rows(track, model, layout_names, sensors, K):
     w = np.array([0.0, 0.0, OMEGA_MOON])
     W = np.array([[0.0, -w[2], 0.0], [w[2], 0.0, 0.0], [0.0, 0.0, 0.0]])
     v_rel = track.v_i - np.cross(w, track.r_i)
-    at_rest = track.speed <= _AT_REST
+    at_rest = track.speed <= AT_REST
     rows = []
 
     def add(k, ty, hn, idx, val, sig, axis=0):
@@ -279,8 +290,9 @@ def rover_rows(track, model, layout_names, sensors, K):
         w_b = np.einsum("nij,j->ni", C_bi[k], w)
         for axis, a in enumerate("xyz"):
             hn = np.zeros((k.size, 9))
-            # predicted Moon rate in body axes C_bi,nav w = C_bi (I + [psi x]) w: d = -C_bi [w x] psi
-            hn[:, 6:9] = -(C_bi[k, axis, :] @ W)
+            # measured minus predicted: the predicted Moon rate in body axes C_bi,nav w =
+            # C_bi (I + [psi x]) w errs by -C_bi [w x] psi, so the row's entry is +C_bi [w x]
+            hn[:, 6:9] = C_bi[k, axis, :] @ W
             idx, val = _no_extra(k.size, K)
             idx[:, 0], val[:, 0] = names.index(f"gyro_bias_{a}"), 1.0
             if f"gyro_gm_{a}" in names:

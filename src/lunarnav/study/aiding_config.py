@@ -195,8 +195,7 @@ def _check(c, where, scen):
         if a not in mc_ok:
             fail(
                 f"{where}.montecarlo.architectures",
-                f"must be IMU architectures of the case ({', '.join(mc_ok)}; zaru is covariance-only), "
-                f"got {a!r}",
+                f"must be IMU architectures of the case ({', '.join(mc_ok)}), got {a!r}",
             )
     for t in mc["tracks"]:
         if t not in c["tracks"]:
@@ -532,12 +531,13 @@ def architecture_rover(params, name, track):
 
 def is_montecarlo_architecture(name):
     """Whether the closed-loop Monte Carlo can fly architecture ``name``: the IMU in the loop
-    and no ``zaru`` (whose truth is the IMU's own gyro errors, :mod:`lunarnav.aiding.montecarlo`)."""
+    (every rover sensor flies, the ZARU on the history's own gyro output:
+    :mod:`lunarnav.aiding.montecarlo`)."""
     try:
-        with_imu, _kinds, sensors = _trades.parse_architecture(name)
+        with_imu, _kinds, _sensors = _trades.parse_architecture(name)
     except ValueError:
         return False
-    return with_imu and "zaru" not in sensors
+    return with_imu
 
 
 def is_filter_architecture(name):

@@ -25,8 +25,9 @@ __all__ = ["TYPE_UNITS", "case_covariances", "case_observables", "observables_pr
 
 #: Units of each measurement type (lunarnav.aiding.measurements.TYPE_CODES): ranges and
 #: pseudoranges in metres, their rates and the rover's velocity measurements in metres per
-#: second, the Sun heading and the star tracker's attitude components in radians. Rover rows
-#: name their sensor as the source (lunarnav.aiding.rover.SENSOR_OF_CODE).
+#: second, the Sun heading and the star tracker's attitude components in radians, the ZARU's
+#: gyro output in radians per second. Rover rows name their sensor as the source
+#: (lunarnav.aiding.rover.SENSOR_OF_CODE).
 TYPE_UNITS = {
     "range": "m",
     "pseudorange": "m",
@@ -36,6 +37,7 @@ TYPE_UNITS = {
     "nhc_lateral": "m s-1",
     "nhc_vertical": "m s-1",
     "zupt": "m s-1",
+    "zaru": "rad s-1",
     "sun_heading": "rad",
     "star_attitude": "rad",
     "vo_velocity": "m s-1",
