@@ -872,10 +872,22 @@ $defs:
           maximum: 360
           default: 0.0
     montecarlo:
-      description: a mapping with keys histories, architectures, tracks, gains (the aided Monte Carlo)
+      description: >-
+        a mapping with keys histories, architectures, tracks, gains, iterations (the aided
+        Monte Carlo)
       type: object
       additionalProperties: false
       properties:
+        iterations:
+          description: >-
+            an integer in [0, 20] (gains own: relinearisations of the extended filter's update
+            of the odometer rows, whose Jacobian (1 + s) v depends on the state -- the iterated
+            EKF, Bell & Cathey 1993; 0: the plain EKF update; lunarnav.aiding.montecarlo.ITERATIONS)
+          type: integer
+          minimum: 0
+          maximum: 20
+          default: 3
+          x-unit: "1"
         gains:
           description: >-
             one of own, covariance (own: the extended Kalman filter, each history propagating

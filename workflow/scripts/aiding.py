@@ -84,6 +84,7 @@ def main(job):
                 rover=acfg.architecture_rover(p, a, track),
                 gains=gains,
                 smooth=smooth,
+                iterations=p["montecarlo"]["iterations"],
             )
             dt = time.perf_counter() - t1
             log.info("Monte Carlo %s (gains %s): %d histories in %.1f s", a, gains, n, dt)

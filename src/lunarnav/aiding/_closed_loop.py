@@ -14,6 +14,8 @@ from; what they do to the navigation state is the same and lives here once:
 * :func:`propagate_estimates` -- the slow states' estimates over one step (Gauss-Markov
   decay, integrating pairs such as the clock's bias and drift);
 * :func:`attitude_error_out` -- the attitude error in the error frame, the filters' output;
+* :func:`iterated_update` -- the iterated extended filter's update of a row whose Jacobian
+  depends on the state (the odometer's ``(1 + s) v_bx``): Gauss-Newton relinearisation;
 * :func:`zaru_innovation` -- a ZARU row's innovation: the history's own gyro output over
   the row's interval, compensated as :func:`imu_step` compensates it (:func:`gyro_error_estimate`),
   less the Moon's rate in the navigated body axes.
@@ -34,6 +36,7 @@ __all__ = [
     "feed_back",
     "gyro_error_estimate",
     "imu_step",
+    "iterated_update",
     "propagate_estimates",
     "zaru_innovation",
 ]
@@ -144,6 +147,69 @@ def zaru_update(z, dth, est, Mg, gm_off, r, v, C, rs, vs, dt, hn, x, idx, val, R
     for i in range(x.shape[0]):
         x[i] += K[i] * res
     return 0
+
+
+@njit(cache=True, inline="always")
+def iterated_update(
+    ty, z, r, v, C, rs, vs, idx, val, R, est, fb_sign, x, P, PhT, K, Mh, live, n_iter, w
+):  # fmt: skip
+    """The iterated extended Kalman filter's update on one state-dependent row (Gauss-Newton;
+    Bell & Cathey 1993, IEEE Trans. Autom. Control 38(2)).
+
+    With ``x0`` the epoch's error estimate before the row, iterate ``x_0 = 0`` (the plain
+    update's linearisation at the navigated state) and ``x_{i+1} = x0 + K_i (rho(x_i) - H_i
+    (x0 - x_i))``, ``rho(x) = h(nav - x) - z`` the residual at the state corrected by ``x``
+    (position and velocity less ``x``, attitude ``exp([x_psi x]) C``, augmented estimates
+    ``est + fb_sign x``), ``H_i`` its Jacobian there
+    (:func:`lunarnav.aiding._observation_kernels.augmented_entries`), ``K_i`` its gain on the
+    unchanged ``P``; after ``n_iter`` relinearisations ``x`` holds the last iterate and ``P``
+    the Joseph update with the last ``H``. ``n_iter = 0`` is the plain update's arithmetic.
+    ``w`` = (x0, xi, est_i (n_state,), hn (9,), vrow (K,), ri, vi (3,), Ci (3, 3)) work arrays.
+    Returns the last residual.
+    """
+    x0, xi, est_i, hn, vrow, ri, vi, Ci = w
+    d = x.shape[0]
+    for i in range(d):
+        x0[i] = x[i]
+        xi[i] = 0.0
+    res = 0.0
+    for _it in range(n_iter + 1):
+        for a in range(3):
+            ri[a] = r[a] - xi[a]
+            vi[a] = v[a] - xi[3 + a]
+        e00, e01, e02, e10, e11, e12, e20, e21, e22 = _mech.rodrigues(xi[6], xi[7], xi[8])
+        for j in range(3):
+            Ci[0, j] = e00 * C[0, j] + e01 * C[1, j] + e02 * C[2, j]
+            Ci[1, j] = e10 * C[0, j] + e11 * C[1, j] + e12 * C[2, j]
+            Ci[2, j] = e20 * C[0, j] + e21 * C[1, j] + e22 * C[2, j]
+        for e in range(idx.shape[0]):
+            j = idx[e]
+            if j >= 0:
+                est_i[j] = est[j] + fb_sign[j] * xi[j]
+        y = _obs.evaluate(ty, ri, vi, Ci, rs, vs, hn)
+        for e in range(vrow.shape[0]):
+            vrow[e] = val[e]
+        _obs.augmented_entries(ty, y, idx, vrow, est_i, hn)
+        for e in range(idx.shape[0]):
+            j = idx[e]
+            if j >= 0:
+                y += vrow[e] * est_i[j]
+        y -= z
+        hx = 0.0
+        for a in range(9):
+            hx += hn[a] * (x0[a] - xi[a])
+        for e in range(idx.shape[0]):
+            j = idx[e]
+            if j >= 0:
+                hx += vrow[e] * (x0[j] - xi[j])
+        res = _obs.wrap(ty, y - hx)
+        _kalman.scalar_gain(P, hn, idx, vrow, R, PhT, K, live)
+        for i in range(d):
+            xi[i] = x0[i] + K[i] * res
+    for i in range(d):
+        x[i] = xi[i]
+    _kalman.joseph_update(P, hn, idx, vrow, R, PhT, K, Mh, live)
+    return res
 
 
 @njit(cache=True, inline="always")

@@ -132,6 +132,36 @@ def joseph_update(P, hn, idx, val, R, PhT, K, Mh, live):
 
 
 @njit(cache=True, inline="always")
+def scalar_gain(P, hn, idx, val, R, PhT, K, live):
+    """The gain ``K = P h^T / (h P h^T + R)`` of one scalar row into ``K``, ``P`` unchanged
+    (the first half of :func:`joseph_update`; the iterated update's relinearised gains)."""
+    nl = live.shape[0]
+    ne = idx.shape[0]
+    nh = nav_width(hn)
+    for ii in range(nl):
+        i = live[ii]
+        acc = 0.0
+        for l in range(nh):
+            acc += P[i, l] * hn[l]
+        for q in range(ne):
+            j = idx[q]
+            if j >= 0:
+                acc += P[i, j] * val[q]
+        PhT[i] = acc
+    s = R
+    for l in range(nh):
+        s += hn[l] * PhT[l]
+    for q in range(ne):
+        j = idx[q]
+        if j >= 0:
+            s += val[q] * PhT[j]
+    for ii in range(nl):
+        i = live[ii]
+        K[i] = PhT[i] / s
+    return 0
+
+
+@njit(cache=True, inline="always")
 def propagate(P, A, G, B, qin, phi, q, cpl, qx, dt, Y, Pn, live):
     """``P <- F P F^T + Q`` for one step (module docstring), in place.
 

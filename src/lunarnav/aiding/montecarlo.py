@@ -42,14 +42,27 @@ negligible where ``R >> ARW^2 / dt``). The Observables' ``source_error`` of a ZA
 gyro's error over its interval, its ``noise`` the ZARU's own.
 
 The odometer's model ``(1 + s) v_bx`` is bilinear in the scale factor and the velocity; the
-EKF linearises it at the navigated state (``h = (1 + s^) v_bx,nav``, entry ``v_bx,nav`` on
-``s``). Where the IMU cannot tell the speed itself (accelerometer noise far above the
-odometer's, the scale factor unobservable) that linearisation biases the estimate: with
-perfect gyros on a 2.8 m/s straight track, 20 min, 200 histories, the along-track error's
-mean is 0.0 sigma at VRW 0.1 m/s/sqrt(h), 0.6 sigma at 0.3 and several sigma at 10 m/s/sqrt(h)
-(its std still the covariance analysis' sigma at 0.1 and 0.3); a two-state (v, s) EKF on the
-same numbers shows the same bias, so it is the EKF's, not the kernel's. The covariance
-analysis (linearised about the truth) does not see it.
+plain EKF linearises it at the navigated state before the update (``h = (1 + s^) v_bx,nav``,
+entry ``v_bx,nav`` on ``s``). Where the IMU cannot tell the speed itself (accelerometer noise
+far above the odometer's, the scale factor unobservable) the prior speed error in that entry
+is correlated with the innovation and drifts the scale-factor estimate. So the extended
+filter iterates the update of such state-dependent rows (``iterations``, default
+:data:`ITERATIONS`; Gauss-Newton relinearisation at the updated estimate, the iterated EKF
+of Bell & Cathey 1993, IEEE Trans. Autom. Control 38(2):
+:func:`lunarnav.aiding._closed_loop.iterated_update`). Perfect gyros on a 2.8 m/s straight
+track, 20 min, 200 histories, odometer scale factor 2 %, along-track error at 20 min (mean,
+std, the covariance analysis' sigma):
+
+* VRW 10 m/s/sqrt(h): plain 1434 / 121 / 65.5 m (168 standard errors), iterated (1 or 3
+  iterations alike) -94 / 66 / 65.5 m (-20 standard errors): the spread becomes the sigma,
+  the mean drops fifteenfold but does not vanish -- the Jacobian at the posterior carries the
+  odometer's own noise, which the innovation also holds;
+* VRW 0.3 m/s/sqrt(h): plain +21.7 / 35.9 / 36.1 m (0.6 sigma), iterated -18.9 / 36.1 m
+  (-0.5 sigma); at 0.1 both unbiased (``tests/test_rover_montecarlo.py``).
+
+The radio rows, the other rover rows and the gains mode ``covariance`` are untouched (their
+Jacobians do not depend on the augmented states). The covariance analysis (linearised about
+the truth) does not see either bias.
 
 With ``gains="covariance"`` (:data:`GAIN_MODES`) the histories run the linearised filter
 about the reference trajectory instead (:mod:`lunarnav.aiding._gain_filter`): the same
@@ -111,6 +124,7 @@ from lunarnav.core.strapdown import initial_attitude
 
 __all__ = [
     "GAIN_MODES",
+    "ITERATIONS",
     "ROVER_STREAM_OFFSET",
     "STREAM_MEASUREMENTS",
     "AidedSolution",
@@ -150,8 +164,13 @@ Rows = namedtuple("Rows", "step mtype idx val R usable r_src v_src")
 Sensor = namedtuple("Sensor", "Mg Ma gm_off")
 #: State bookkeeping: ``fb_sign`` (d,), ``reset_step, reset_state`` (n_r,) int64, ``reset_sigma`` (d,).
 Bookkeeping = namedtuple("Bookkeeping", "fb_sign reset_step reset_state reset_sigma")
-#: Scalars: ``gm`` [m^3/s^2], ``omega`` [rad/s], ``radius`` [m], ``surface`` (bool).
-Constants = namedtuple("Constants", "gm omega radius surface")
+#: Scalars: ``gm`` [m^3/s^2], ``omega`` [rad/s], ``radius`` [m], ``surface`` (bool), ``iterations``
+#: (int: relinearisations of the extended filter's state-dependent rows, :data:`ITERATIONS`).
+Constants = namedtuple("Constants", "gm omega radius surface iterations")
+#: Default relinearisations of the extended filter's update on rows whose Jacobian depends on
+#: the state (the odometer's ``(1 + s) v_bx``): the iterated EKF (Bell & Cathey 1993); 0 is the
+#: plain EKF update.
+ITERATIONS = 3
 
 
 @dataclass(frozen=True)
@@ -230,7 +249,7 @@ def _filter_history(
     Mg, Ma, gm_off = sensor
     fb_sign, reset_step, reset_state, reset_sigma = book
     A, G, B, qin, phi, q, cpl, qx, dt = dyn
-    gm, omega, radius, surface = const
+    gm, omega, radius, surface, n_iter = const
     n_steps = dth.shape[0]
     d = P0.shape[0]
     P = P0.copy()
@@ -242,6 +261,9 @@ def _filter_history(
     live = _kalman.live_states(P0, q, cpl, reset_state)
     hn = np.empty(9)
     vrow = np.empty(m_val.shape[1])
+    # work arrays of the iterated update: x0, x_i, estimates at x_i, h, entries, r_i, v_i, C_i
+    iw = (np.zeros(d), np.zeros(d), np.zeros(d), np.empty(9), np.empty(m_val.shape[1]))
+    iw = (*iw, np.empty(3), np.empty(3), np.empty((3, 3)))
     r = r0.copy()
     v = v0.copy()
     C = C0.copy()
@@ -267,6 +289,13 @@ def _filter_history(
                     _loop.zaru_update(
                         z[mi], dth, est, Mg, gm_off, r, v, C, r_src[mi], v_src[mi], dt, hn, x,
                         m_idx[mi], m_val[mi], m_R[mi], P, PhT, K, Mh, live,
+                    )  # fmt: skip
+                    mi += 1
+                    continue
+                if n_iter > 0 and _obs.state_dependent_entries(m_type[mi]):
+                    _loop.iterated_update(
+                        m_type[mi], z[mi], r, v, C, r_src[mi], v_src[mi], m_idx[mi], m_val[mi], m_R[mi],
+                        est, fb_sign, x, P, PhT, K, Mh, live, n_iter, iw,
                     )  # fmt: skip
                     mi += 1
                     continue
@@ -462,13 +491,19 @@ class _Run:
     zaru: tuple | None = None  # ZARU rows: (row, interval, axis, true body rate [rad/s]) (n,) each
 
 
+def _iterations(n):
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 0 <= n <= 20:
+        raise ValueError(f"montecarlo: iterations must be an integer in [0, 20], got {n!r}")
+    return int(n)
+
+
 def _factor(P):
     """``L`` with ``L L^T = P`` for a symmetric positive semi-definite (3, 3) (eigen-factor)."""
     w_, V_ = np.linalg.eigh(0.5 * (P + P.T))
     return V_ * np.sqrt(np.maximum(w_, 0.0))
 
 
-def _prepare(cov, track, model, sources, vertical):
+def _prepare(cov, track, model, sources, vertical, iterations=ITERATIONS):
     model = _imu.resolve_imu(model)
     sched = cov.schedule
     st = sched.states
@@ -492,7 +527,13 @@ def _prepare(cov, track, model, sources, vertical):
         Sensor(np.ascontiguousarray(Mg), np.ascontiguousarray(Ma), st.gm_offsets),
         Bookkeeping(st.feedback_sign, st.reset_step, st.reset_state, st.reset_sigma),
         dynamics(track, model, st, vertical),
-        Constants(GM_MOON, OMEGA_MOON, float(np.linalg.norm(track.r_i[0])), vertical == "surface"),
+        Constants(
+            GM_MOON,
+            OMEGA_MOON,
+            float(np.linalg.norm(track.r_i[0])),
+            vertical == "surface",
+            _iterations(iterations),
+        ),
         cov.P0,
         _factor(cov.P0[0:3, 0:3]),
         _factor(cov.P0[3:6, 3:6]),
@@ -667,8 +708,9 @@ def _shared_gains(cov, gains):
 
 
 def filter_history(
-    cov, track, model, sources, dtheta, dv, obs, initial_attitude, vertical="surface", gains="own"
-):
+    cov, track, model, sources, dtheta, dv, obs, initial_attitude, vertical="surface", gains="own",
+    iterations=ITERATIONS,
+):  # fmt: skip
     """Run the aided filter on external IMU increments and observables (one history).
 
     The same compiled filter as :func:`montecarlo`: fed the IMU increments of a history
@@ -688,13 +730,15 @@ def filter_history(
     gains : str
         One of :data:`GAIN_MODES` (as for :func:`montecarlo`); with ``covariance`` the
         position covariance returned is the covariance analysis'.
+    iterations : int
+        As for :func:`montecarlo`.
 
     Returns
     -------
     AidedSolution
     """
     shared = _shared_gains(cov, gains)
-    run = _prepare(cov, track, model, sources, vertical)
+    run = _prepare(cov, track, model, sources, vertical, iterations)
     sched = run.sched
     if obs.value.shape != sched.step.shape or not np.array_equal(obs.step, sched.step):
         raise ValueError(
@@ -742,6 +786,7 @@ def montecarlo(
     rover=None,
     gains="own",
     smooth=False,
+    iterations=ITERATIONS,
 ):
     """Closed-loop filter runs on IMU histories (Monte Carlo check of the covariance analysis).
 
@@ -794,6 +839,10 @@ def montecarlo(
         whose smoother gains are computed once from the covariance analysis). Gains mode
         ``covariance`` only: the extended filter's smoother would need every history's own
         covariance at every sample.
+    iterations : int, 0 .. 20
+        Gains mode ``own``: relinearisations of the update of the rows whose Jacobian depends
+        on the state (the odometer), the iterated EKF (:data:`ITERATIONS`; 0 the plain EKF
+        update; module docstring). The other rows, and the ``covariance`` mode, do not use it.
 
     Returns
     -------
@@ -805,7 +854,7 @@ def montecarlo(
     model = _imu.resolve_imu(model)
     clock = DEFAULT_CLOCK if clock is None else clock
     histories = np.atleast_1d(np.asarray(histories, np.int64))
-    run = _prepare(cov, track, model, sources, vertical)
+    run = _prepare(cov, track, model, sources, vertical, iterations)
     dec = run.truth.dec
     n_hist = histories.size
     out_r = np.zeros((n_hist, dec.size, 3))

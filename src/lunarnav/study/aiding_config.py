@@ -185,6 +185,7 @@ def _check(c, where, scen):
             _ranged(f"{where}.rover.{k}", v, "rover", k)
     mc = c["montecarlo"]
     _integer(f"{where}.montecarlo.histories", mc["histories"], "montecarlo", "histories")
+    _integer(f"{where}.montecarlo.iterations", mc["iterations"], "montecarlo", "iterations")
     if mc["gains"] not in _montecarlo.GAIN_MODES:
         fail(
             f"{where}.montecarlo.gains",
