@@ -373,6 +373,33 @@ def smoothed_mc_product(tmp_path_factory):
 
 
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")
+def test_aiding_figure_draws_the_smoothed_monte_carlo_rms_of_the_product(smoothed_mc_product):
+    # the figure reads the product: its smoothed Monte Carlo line is 3 sqrt(rms_e^2 + rms_n^2)
+    # of mc_smoothed_position_error_rms (the RMS over the histories of the archived smoothed
+    # errors), only for the architecture that has a Monte Carlo
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from lunarnav.report.plots import aiding as aiding_plot
+
+    path, mc = smoothed_mc_product
+    ds = netcdf.open_product(path)
+    fig = aiding_plot.aiding_figure([ds])
+    lines = {ln.get_gid(): ln for ln in fig.axes[0].get_lines() if ln.get_gid()}
+    assert set(lines) == {"mc-smoothed:imu+all"}
+    i = list(ds["architecture"].values).index("imu+all")
+    per = ds["mc_smoothed_position_error"].values[i]  # (history, enu, time)
+    rms = np.sqrt(np.mean(per**2, axis=0))
+    np.testing.assert_allclose(ds["mc_smoothed_position_error_rms"].values[i], rms, rtol=1e-12)
+    want = 3.0 * np.hypot(rms[0], rms[1])
+    y = np.asarray(lines["mc-smoothed:imu+all"].get_ydata(), float)
+    ok = want > 0
+    np.testing.assert_allclose(y[ok], want[ok], rtol=1e-12)
+    plt.close(fig)
+
+
 def test_smoothed_monte_carlo_product_is_archived_and_compliant(smoothed_mc_product, tmp_path):
     from compliance_checker.runner import CheckSuite, ComplianceChecker
 

@@ -16,7 +16,11 @@ def aiding_figure(datasets, title=None):
     """Horizontal 3-sigma against time, one line per architecture, one panel per track (log scale).
 
     Where the products hold the RTS-smoothed sigma (``aiding.smoother: true``) it is drawn
-    dotted in the architecture's colour. The legend sits below the panels, off the data.
+    dotted in the architecture's colour; where they also hold the smoothed Monte Carlo
+    (``mc_smoothed_position_error_rms``: ``smoother: true`` with ``montecarlo.gains:
+    covariance``) its horizontal 3 x RMS, ``3 sqrt(rms_east^2 + rms_north^2)``, is drawn
+    beside it, dotted with markers in the same colour (line gid ``mc-smoothed:<architecture>``).
+    The legend sits below the panels, off the data.
 
     Parameters
     ----------
@@ -46,6 +50,15 @@ def aiding_figure(datasets, title=None):
                     if np.isfinite(hs).any():
                         (ls,) = ax.semilogy(t, np.where(hs > 0, hs, np.nan), ":", lw=1.4, color=color)
                         handles.setdefault(f"{name}, smoothed", ls)
+                if "mc_smoothed_position_error_rms" in ds:
+                    rms = ds["mc_smoothed_position_error_rms"].values[i]  # (enu, time)
+                    hm = 3.0 * np.hypot(rms[0], rms[1])
+                    if np.isfinite(hm).any():
+                        (lm,) = ax.semilogy(
+                            t, np.where(hm > 0, hm, np.nan), ":", marker="o", ms=3, lw=0.8, color=color,
+                            markevery=max(1, t.size // 24), gid=f"mc-smoothed:{name}",
+                        )  # fmt: skip
+                        handles.setdefault(f"{name}, smoothed Monte Carlo 3 x RMS", lm)
             else:
                 handles.setdefault(f"{name} (no fix)", ax.plot([], [], style, color=color)[0])
         ax.set_xlabel("time [h]")
