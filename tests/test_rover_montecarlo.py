@@ -217,16 +217,17 @@ def test_monte_carlo_odometry_with_perfect_gyros_matches_the_covariance_along_tr
         assert abs(e.mean()) < 3 * sig / math.sqrt(n)
 
 
-def test_iterated_odometer_update_removes_most_of_the_bilinear_bias():
+def test_odometer_update_is_unbiased_where_the_scale_factor_is_unobservable():
     # perfect gyros, an accelerometer far too noisy to see the odometer's scale factor (VRW
     # 10 m/s/sqrt(h): 0.17 m/s per 1-s step against the odometer's 0.05 m/s) on the 2.8 m/s
-    # straight track, 20 min, 200 histories: the plain EKF linearises (1 + s) v_bx at the
+    # straight track, 20 min, 200 histories. The plain EKF takes the scale-factor entry at the
     # prior speed, whose IMU error also sits in the innovation, and drifts its scale factor
-    # (mean along-track error > 50 standard errors, spread above the covariance analysis'
-    # sigma); the iterated update (Gauss-Newton relinearisation at the posterior, Bell &
-    # Cathey 1993) brings the spread to that sigma (chi-square band) and the mean down by an
-    # order of magnitude (the remainder -- the posterior's own noise in the Jacobian -- stays:
-    # docs/physics.md#aided-monte-carlo)
+    # (mean along-track error > 50 standard errors); the iterated update (Gauss-Newton at the
+    # posterior, Bell & Cathey 1993) brings the spread to the covariance analysis' sigma and
+    # the mean down by an order of magnitude but keeps a bias (the posterior's Jacobian holds
+    # the odometer's own noise); the entry at the nominal speed (the reference trajectory,
+    # independent of the noise; the default) with the iterated update: mean within 3 standard
+    # errors of zero and the spread the sigma (chi-square band), at every output epoch
     T = 1200.0
     tr = tracks.make_track(
         tracks.preset("straight", duration=6 * HOUR, speed_profile="trapezoid", ramp_time=60.0),
@@ -237,17 +238,25 @@ def test_iterated_odometer_update_removes_most_of_the_bilinear_bias():
     cov = aiding.covariance(tr, model, (), rover=sens, decimate_s=300.0)
     n = 200
     sig = cov.position_sigma[::300][1:, 0]
-    e = {
-        it: mc_.montecarlo(cov, tr, model, (), 9, np.arange(n), iterations=it).position_error[:, 1:, 0]
-        for it in (0, 3)
-    }
-    se = {it: x.std(axis=0, ddof=1) / math.sqrt(n) for it, x in e.items()}
     lo, hi = _chi2_band(n)
-    plain, iterated = e[0].mean(axis=0), e[3].mean(axis=0)
-    assert np.all(plain > 50 * se[0])
-    assert np.all(np.abs(iterated) < 0.1 * plain)
-    assert np.all(e[3].var(axis=0, ddof=1) / sig**2 > lo) and np.all(e[3].var(axis=0, ddof=1) / sig**2 < hi)
-    assert e[0].var(axis=0, ddof=1)[-1] / sig[-1] ** 2 > hi
+    runs = {
+        "plain": dict(iterations=0, entries="navigated"),
+        "iterated": dict(entries="navigated"),
+        "default": {},
+    }
+    e = {
+        k: mc_.montecarlo(cov, tr, model, (), 9, np.arange(n), **kw).position_error[:, 1:, 0]
+        for k, kw in runs.items()
+    }
+    mean = {k: x.mean(axis=0) for k, x in e.items()}
+    se = {k: x.std(axis=0, ddof=1) / math.sqrt(n) for k, x in e.items()}
+    ratio = {k: x.var(axis=0, ddof=1) / sig**2 for k, x in e.items()}
+    assert np.all(mean["plain"] > 50 * se["plain"]) and ratio["plain"][-1] > hi
+    assert np.all(np.abs(mean["iterated"]) < 0.1 * mean["plain"])
+    assert np.all(np.abs(mean["iterated"][1:]) > 3 * se["iterated"][1:])  # still biased
+    for k in ("iterated", "default"):
+        assert np.all((ratio[k] > lo) & (ratio[k] < hi)), (k, ratio[k])
+    assert np.all(np.abs(mean["default"]) < 3 * se["default"]), mean["default"] / se["default"]
 
 
 def test_iterations_relinearise_only_the_odometer_rows_and_keys_are_checked():
@@ -256,10 +265,12 @@ def test_iterations_relinearise_only_the_odometer_rows_and_keys_are_checked():
     b = mc_.montecarlo(cov, tr, NAV, (), 3, [0, 1], iterations=2)
     assert not np.array_equal(a.position_error, b.position_error)  # the odometer rows relinearised
     nhc = aiding.covariance(tr, NAV, (), rover=R.RoverSensors(sensors=("nhc",)), decimate_s=60.0)
-    a = mc_.montecarlo(nhc, tr, NAV, (), 3, [0, 1], iterations=0)
-    b = mc_.montecarlo(nhc, tr, NAV, (), 3, [0, 1], iterations=3)
+    a = mc_.montecarlo(nhc, tr, NAV, (), 3, [0, 1], iterations=0, entries="navigated")
+    b = mc_.montecarlo(nhc, tr, NAV, (), 3, [0, 1])
     assert np.array_equal(a.position_error, b.position_error)
     assert np.array_equal(a.nees, b.nees, equal_nan=True)
+    with pytest.raises(ValueError, match="montecarlo: entries must be one of nominal, navigated"):
+        mc_.montecarlo(cov, tr, NAV, (), 3, [0], entries="truth")
     for bad in (-1, 21, 1.5, True):
         with pytest.raises(ValueError, match=r"montecarlo: iterations must be an integer in \[0, 20\]"):
             mc_.montecarlo(cov, tr, NAV, (), 3, [0], iterations=bad)

@@ -151,7 +151,7 @@ def zaru_update(z, dth, est, Mg, gm_off, r, v, C, rs, vs, dt, hn, x, idx, val, R
 
 @njit(cache=True, inline="always")
 def iterated_update(
-    ty, z, r, v, C, rs, vs, idx, val, R, est, fb_sign, x, P, PhT, K, Mh, live, n_iter, w
+    ty, z, r, v, C, rs, vs, idx, val, R, est, fb_sign, x, P, PhT, K, Mh, live, n_iter, nominal, w
 ):  # fmt: skip
     """The iterated extended Kalman filter's update on one state-dependent row (Gauss-Newton;
     Bell & Cathey 1993, IEEE Trans. Autom. Control 38(2)).
@@ -164,6 +164,7 @@ def iterated_update(
     (:func:`lunarnav.aiding._observation_kernels.augmented_entries`), ``K_i`` its gain on the
     unchanged ``P``; after ``n_iter`` relinearisations ``x`` holds the last iterate and ``P``
     the Joseph update with the last ``H``. ``n_iter = 0`` is the plain update's arithmetic.
+    ``nominal``: the augmented entries stay at the schedule's (reference) values.
     ``w`` = (x0, xi, est_i (n_state,), hn (9,), vrow (K,), ri, vi (3,), Ci (3, 3)) work arrays.
     Returns the last residual.
     """
@@ -189,7 +190,7 @@ def iterated_update(
         y = _obs.evaluate(ty, ri, vi, Ci, rs, vs, hn)
         for e in range(vrow.shape[0]):
             vrow[e] = val[e]
-        _obs.augmented_entries(ty, y, idx, vrow, est_i, hn)
+        _obs.augmented_entries(ty, y, idx, vrow, est_i, hn, nominal)
         for e in range(idx.shape[0]):
             j = idx[e]
             if j >= 0:

@@ -223,17 +223,21 @@ def state_dependent_entries(ty):
 
 
 @njit(cache=True, inline="always")
-def augmented_entries(ty, value, idx, val, est, hn):
+def augmented_entries(ty, value, idx, val, est, hn, nominal):
     """Re-evaluate a row's state-dependent Jacobian entries at the navigated state.
 
-    The odometer's scale factor ``s`` multiplies the forward speed, ``h = (1 + s) v_bx``: its
-    entry ``val[0]`` (state ``idx[0]``) becomes ``v_bx`` at the state (``value``, the row's
-    function there) and the navigation part ``hn`` (9,) is scaled by ``1 + s^`` (``est`` the
-    current estimates); at ``s^ = 0`` and the truth these are the covariance analysis' row.
-    Other kinds' entries are constants (1 on clocks and biases) and stay.
+    The odometer's scale factor ``s`` multiplies the forward speed, ``h = (1 + s) v_bx``: the
+    navigation part ``hn`` (9,) is scaled by ``1 + s^`` (``est`` the current estimates) and,
+    unless ``nominal``, its entry ``val[0]`` (state ``idx[0]``) becomes ``v_bx`` at the state
+    (``value``, the row's function there); with ``nominal`` it keeps the schedule's entry,
+    ``v_bx`` of the reference trajectory (the drive's nominal speed: independent of the
+    measurement noise, :mod:`lunarnav.aiding.montecarlo`). At ``s^ = 0`` and the truth these
+    are the covariance analysis' row. Other kinds' entries are constants (1 on clocks and
+    biases) and stay.
     """
     if ty == _ODOMETER:
-        val[0] = value
+        if not nominal:
+            val[0] = value
         f = 1.0 + est[idx[0]]
         for a in range(hn.shape[0]):
             hn[a] *= f

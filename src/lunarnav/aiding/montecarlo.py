@@ -45,20 +45,31 @@ The odometer's model ``(1 + s) v_bx`` is bilinear in the scale factor and the ve
 plain EKF linearises it at the navigated state before the update (``h = (1 + s^) v_bx,nav``,
 entry ``v_bx,nav`` on ``s``). Where the IMU cannot tell the speed itself (accelerometer noise
 far above the odometer's, the scale factor unobservable) the prior speed error in that entry
-is correlated with the innovation and drifts the scale-factor estimate. So the extended
-filter iterates the update of such state-dependent rows (``iterations``, default
-:data:`ITERATIONS`; Gauss-Newton relinearisation at the updated estimate, the iterated EKF
-of Bell & Cathey 1993, IEEE Trans. Autom. Control 38(2):
-:func:`lunarnav.aiding._closed_loop.iterated_update`). Perfect gyros on a 2.8 m/s straight
-track, 20 min, 200 histories, odometer scale factor 2 %, along-track error at 20 min (mean,
-std, the covariance analysis' sigma):
+is correlated with the innovation and drifts the scale-factor estimate. Two remedies, both in
+the extended filter (gains mode ``own``):
 
-* VRW 10 m/s/sqrt(h): plain 1434 / 121 / 65.5 m (168 standard errors), iterated (1 or 3
-  iterations alike) -94 / 66 / 65.5 m (-20 standard errors): the spread becomes the sigma,
-  the mean drops fifteenfold but does not vanish -- the Jacobian at the posterior carries the
-  odometer's own noise, which the innovation also holds;
-* VRW 0.3 m/s/sqrt(h): plain +21.7 / 35.9 / 36.1 m (0.6 sigma), iterated -18.9 / 36.1 m
-  (-0.5 sigma); at 0.1 both unbiased (``tests/test_rover_montecarlo.py``).
+* the iterated update of such state-dependent rows (``iterations``, default
+  :data:`ITERATIONS`; Gauss-Newton relinearisation at the updated estimate, the iterated EKF
+  of Bell & Cathey 1993, IEEE Trans. Autom. Control 38(2):
+  :func:`lunarnav.aiding._closed_loop.iterated_update`);
+* the scale-factor entry at the nominal speed (``entries="nominal"``, default,
+  :data:`ENTRY_MODES`): the schedule's ``v_bx`` of the reference trajectory -- the traverse
+  the rover drives as planned, whose speed it commands -- instead of the navigated one. Its
+  error is independent of the measurement noise, so it does not correlate with the
+  innovation; the navigation part stays at the (iterated) navigated state.
+
+Perfect gyros on a 2.8 m/s straight track, 20 min, 200 histories, odometer scale factor 2 %,
+along-track error at 20 min (mean, std, the covariance analysis' sigma; mean in standard
+errors):
+
+* VRW 10 m/s/sqrt(h): plain 1434 / 121 / 65.5 m (168 SE); iterated, entry navigated (1 or 3
+  iterations alike) -94 / 66 m (-20 SE: the Jacobian at the posterior carries the odometer's
+  own noise, which the innovation also holds; the bias scales with it: -1.6 m at 0.005 m/s,
+  -224 m at 0.15 m/s); entry nominal -0.3 / 65.8 m (-0.05 SE) plain and -0.1 m (-0.02 SE)
+  iterated (the default);
+* VRW 0.3 m/s/sqrt(h): plain +21.7 / 35.9 / 36.1 m (8.5 SE), iterated navigated -18.9 m
+  (-7.4 SE), nominal -1.9 m (-0.7 SE) plain and +0.4 m (+0.15 SE) iterated; at 0.1 all unbiased
+  (``tests/test_rover_montecarlo.py``).
 
 The radio rows, the other rover rows and the gains mode ``covariance`` are untouched (their
 Jacobians do not depend on the augmented states). The covariance analysis (linearised about
@@ -123,6 +134,7 @@ from lunarnav.core.navigation_errors import C_ni_along
 from lunarnav.core.strapdown import initial_attitude
 
 __all__ = [
+    "ENTRY_MODES",
     "GAIN_MODES",
     "ITERATIONS",
     "ROVER_STREAM_OFFSET",
@@ -165,8 +177,14 @@ Sensor = namedtuple("Sensor", "Mg Ma gm_off")
 #: State bookkeeping: ``fb_sign`` (d,), ``reset_step, reset_state`` (n_r,) int64, ``reset_sigma`` (d,).
 Bookkeeping = namedtuple("Bookkeeping", "fb_sign reset_step reset_state reset_sigma")
 #: Scalars: ``gm`` [m^3/s^2], ``omega`` [rad/s], ``radius`` [m], ``surface`` (bool), ``iterations``
-#: (int: relinearisations of the extended filter's state-dependent rows, :data:`ITERATIONS`).
-Constants = namedtuple("Constants", "gm omega radius surface iterations")
+#: (int: relinearisations of the extended filter's state-dependent rows, :data:`ITERATIONS`),
+#: ``nominal`` (bool: their augmented entries at the reference trajectory, :data:`ENTRY_MODES`).
+Constants = namedtuple("Constants", "gm omega radius surface iterations nominal")
+#: Where the extended filter evaluates the augmented entries of its state-dependent rows (the
+#: odometer's scale-factor entry ``v_bx``): ``nominal``, the schedule's value on the reference
+#: trajectory (the drive's nominal speed), or ``navigated``, at the (iterated) navigated
+#: state. ``nominal`` is unbiased where ``navigated`` is not (module docstring).
+ENTRY_MODES = ("nominal", "navigated")
 #: Default relinearisations of the extended filter's update on rows whose Jacobian depends on
 #: the state (the odometer's ``(1 + s) v_bx``): the iterated EKF (Bell & Cathey 1993); 0 is the
 #: plain EKF update.
@@ -249,7 +267,7 @@ def _filter_history(
     Mg, Ma, gm_off = sensor
     fb_sign, reset_step, reset_state, reset_sigma = book
     A, G, B, qin, phi, q, cpl, qx, dt = dyn
-    gm, omega, radius, surface, n_iter = const
+    gm, omega, radius, surface, n_iter, nominal = const
     n_steps = dth.shape[0]
     d = P0.shape[0]
     P = P0.copy()
@@ -295,7 +313,7 @@ def _filter_history(
                 if n_iter > 0 and _obs.state_dependent_entries(m_type[mi]):
                     _loop.iterated_update(
                         m_type[mi], z[mi], r, v, C, r_src[mi], v_src[mi], m_idx[mi], m_val[mi], m_R[mi],
-                        est, fb_sign, x, P, PhT, K, Mh, live, n_iter, iw,
+                        est, fb_sign, x, P, PhT, K, Mh, live, n_iter, nominal, iw,
                     )  # fmt: skip
                     mi += 1
                     continue
@@ -305,7 +323,7 @@ def _filter_history(
                 if _obs.state_dependent_entries(m_type[mi]):
                     for e in range(vrow.shape[0]):
                         vrow[e] = vr[e]
-                    _obs.augmented_entries(m_type[mi], y, m_idx[mi], vrow, est, hn)
+                    _obs.augmented_entries(m_type[mi], y, m_idx[mi], vrow, est, hn, nominal)
                     vr = vrow
                 for e in range(m_idx.shape[1]):
                     j = m_idx[mi, e]
@@ -503,7 +521,9 @@ def _factor(P):
     return V_ * np.sqrt(np.maximum(w_, 0.0))
 
 
-def _prepare(cov, track, model, sources, vertical, iterations=ITERATIONS):
+def _prepare(cov, track, model, sources, vertical, iterations=ITERATIONS, entries="nominal"):
+    if entries not in ENTRY_MODES:
+        raise ValueError(f"montecarlo: entries must be one of {', '.join(ENTRY_MODES)}, got {entries!r}")
     model = _imu.resolve_imu(model)
     sched = cov.schedule
     st = sched.states
@@ -533,6 +553,7 @@ def _prepare(cov, track, model, sources, vertical, iterations=ITERATIONS):
             float(np.linalg.norm(track.r_i[0])),
             vertical == "surface",
             _iterations(iterations),
+            entries == "nominal",
         ),
         cov.P0,
         _factor(cov.P0[0:3, 0:3]),
@@ -709,7 +730,7 @@ def _shared_gains(cov, gains):
 
 def filter_history(
     cov, track, model, sources, dtheta, dv, obs, initial_attitude, vertical="surface", gains="own",
-    iterations=ITERATIONS,
+    iterations=ITERATIONS, entries="nominal",
 ):  # fmt: skip
     """Run the aided filter on external IMU increments and observables (one history).
 
@@ -730,7 +751,7 @@ def filter_history(
     gains : str
         One of :data:`GAIN_MODES` (as for :func:`montecarlo`); with ``covariance`` the
         position covariance returned is the covariance analysis'.
-    iterations : int
+    iterations, entries : int, str
         As for :func:`montecarlo`.
 
     Returns
@@ -738,7 +759,7 @@ def filter_history(
     AidedSolution
     """
     shared = _shared_gains(cov, gains)
-    run = _prepare(cov, track, model, sources, vertical, iterations)
+    run = _prepare(cov, track, model, sources, vertical, iterations, entries)
     sched = run.sched
     if obs.value.shape != sched.step.shape or not np.array_equal(obs.step, sched.step):
         raise ValueError(
@@ -787,6 +808,7 @@ def montecarlo(
     gains="own",
     smooth=False,
     iterations=ITERATIONS,
+    entries="nominal",
 ):
     """Closed-loop filter runs on IMU histories (Monte Carlo check of the covariance analysis).
 
@@ -843,6 +865,11 @@ def montecarlo(
         Gains mode ``own``: relinearisations of the update of the rows whose Jacobian depends
         on the state (the odometer), the iterated EKF (:data:`ITERATIONS`; 0 the plain EKF
         update; module docstring). The other rows, and the ``covariance`` mode, do not use it.
+    entries : str
+        One of :data:`ENTRY_MODES`: gains mode ``own``, where the state-dependent rows'
+        augmented entries (the odometer's scale-factor entry) are evaluated -- ``nominal``
+        (default, the reference trajectory's speed) or ``navigated`` (at the iterated
+        navigated state).
 
     Returns
     -------
@@ -854,7 +881,7 @@ def montecarlo(
     model = _imu.resolve_imu(model)
     clock = DEFAULT_CLOCK if clock is None else clock
     histories = np.atleast_1d(np.asarray(histories, np.int64))
-    run = _prepare(cov, track, model, sources, vertical, iterations)
+    run = _prepare(cov, track, model, sources, vertical, iterations, entries)
     dec = run.truth.dec
     n_hist = histories.size
     out_r = np.zeros((n_hist, dec.size, 3))
