@@ -882,7 +882,8 @@ $defs:
           description: >-
             an integer in [0, 20] (gains own: relinearisations of the extended filter's update
             of the odometer rows, whose Jacobian (1 + s) v depends on the state -- the iterated
-            EKF, Bell & Cathey 1993; 0: the plain EKF update; lunarnav.aiding.montecarlo.ITERATIONS)
+            EKF, Bell & Cathey 1993; 0: a single update; the scale-factor entry is taken at the
+            nominal speed either way; lunarnav.aiding.montecarlo.ITERATIONS)
           type: integer
           minimum: 0
           maximum: 20
