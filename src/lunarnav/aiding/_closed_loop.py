@@ -17,6 +17,11 @@ from; what they do to the navigation state is the same and lives here once:
 * :func:`feed_back_clone`, :func:`take_clone` -- the visual odometry's clone of the pose
   (position and ``C_ib`` at the baseline start, :mod:`lunarnav.aiding.rover`): corrected by
   the clone states' estimates like the pose itself, re-taken at each baseline start.
+* :func:`iterated_update` -- the iterated extended filter's update of a row whose Jacobian
+  depends on the state (the odometer's ``(1 + s) v_bx``): Gauss-Newton relinearisation;
+* :func:`zaru_innovation` -- a ZARU row's innovation: the history's own gyro output over
+  the row's interval, compensated as :func:`imu_step` compensates it (:func:`gyro_error_estimate`),
+  less the Moon's rate in the navigated body axes.
 
 State layout (:mod:`lunarnav.aiding.states`): ``[dr_i 0:3, dv_i 3:6, psi_i 6:9, gyro bias
 9:12, gyro scale/non-orthogonality 12:18, accelerometer bias 18:21, accelerometer
@@ -25,15 +30,20 @@ scale/non-orthogonality 21:30, ...]``.
 
 from numba import njit
 
+from lunarnav.aiding import _kalman
+from lunarnav.aiding import _observation_kernels as _obs
 from lunarnav.core import _mechanization as _mech
 
 __all__ = [
     "attitude_error_out",
     "feed_back",
     "feed_back_clone",
+    "gyro_error_estimate",
     "imu_step",
+    "iterated_update",
     "propagate_estimates",
     "take_clone",
+    "zaru_innovation",
 ]
 
 
@@ -93,6 +103,119 @@ def imu_step(dth_k, dvm_k, est, Mg, Ma, gm_off, eg, ea, r, v, C, gx, gy, gz, dt,
         dt, gm, omega, radius, surface,
     )  # fmt: skip
     return gx, gy, gz
+
+
+@njit(cache=True, inline="always")
+def gyro_error_estimate(dth_k, est, Mg, gm_off, a, dt):
+    """The estimated gyro error [rad] on body axis ``a`` of one step's angle increment
+    ``dth_k`` (3,) [rad]: the same compensation :func:`imu_step` removes (bias, scale factor
+    and non-orthogonality on the measured increment, Gauss-Markov bias), for the ZARU."""
+    e = est[9 + a] * dt
+    for j in range(6):
+        pj = est[12 + j]
+        if pj != 0.0:
+            e += pj * (Mg[j, a, 0] * dth_k[0] + Mg[j, a, 1] * dth_k[1] + Mg[j, a, 2] * dth_k[2])
+    if gm_off[0] >= 0:
+        e += est[gm_off[0] + a] * dt
+    return e
+
+
+@njit(cache=True, inline="always")
+def zaru_innovation(z, dth, est, Mg, gm_off, r, v, C, rs, vs, dt, hn):
+    """A ZARU row's measured minus predicted [rad/s]: the gyro output ``z`` of the row's
+    interval ``dth[int(vs[0])]`` less its estimated errors, less the Moon's rate in the
+    navigated body axes (:func:`lunarnav.aiding._observation_kernels.zaru_value`); with
+    ``hn`` (9,) the row's Jacobian on ``[dr, dv, psi]`` (``c x w`` on ``psi``)."""
+    y = z - gyro_error_estimate(dth[int(vs[0])], est, Mg, gm_off, int(vs[1]), dt) / dt
+    y -= _obs.zaru_value(r, v, C, rs, vs, hn)
+    if hn.shape[0] > 0:
+        for a in range(6, 9):
+            hn[a] = -hn[a]
+    return y
+
+
+@njit(cache=True, inline="always")
+def zaru_update(z, dth, est, Mg, gm_off, r, v, C, rs, vs, dt, hn, x, idx, val, R, P, PhT, K, Mh, live):
+    """The extended filter's sequential update on one ZARU row (:func:`zaru_innovation`): the
+    residual less the row's ``h x`` of the epoch's estimate ``x`` so far, Joseph update of
+    ``P`` (:func:`lunarnav.aiding._kalman.joseph_update`), ``x += K res``."""
+    y = zaru_innovation(z, dth, est, Mg, gm_off, r, v, C, rs, vs, dt, hn)
+    hx = 0.0
+    for a in range(9):
+        hx += hn[a] * x[a]
+    for e in range(idx.shape[0]):
+        j = idx[e]
+        if j >= 0:
+            hx += val[e] * x[j]
+    res = y - hx
+    _kalman.joseph_update(P, hn, idx, val, R, PhT, K, Mh, live)
+    for i in range(x.shape[0]):
+        x[i] += K[i] * res
+    return 0
+
+
+@njit(cache=True, inline="always")
+def iterated_update(
+    ty, z, r, v, C, rs, vs, idx, val, R, est, fb_sign, x, P, PhT, K, Mh, live, n_iter, nominal, w
+):  # fmt: skip
+    """The iterated extended Kalman filter's update on one state-dependent row (Gauss-Newton;
+    Bell & Cathey 1993, IEEE Trans. Autom. Control 38(2)).
+
+    With ``x0`` the epoch's error estimate before the row, iterate ``x_0 = 0`` (the plain
+    update's linearisation at the navigated state) and ``x_{i+1} = x0 + K_i (rho(x_i) - H_i
+    (x0 - x_i))``, ``rho(x) = h(nav - x) - z`` the residual at the state corrected by ``x``
+    (position and velocity less ``x``, attitude ``exp([x_psi x]) C``, augmented estimates
+    ``est + fb_sign x``), ``H_i`` its Jacobian there
+    (:func:`lunarnav.aiding._observation_kernels.augmented_entries`), ``K_i`` its gain on the
+    unchanged ``P``; after ``n_iter`` relinearisations ``x`` holds the last iterate and ``P``
+    the Joseph update with the last ``H``. ``n_iter = 0`` is the plain update's arithmetic.
+    ``nominal``: the augmented entries stay at the schedule's (reference) values.
+    ``w`` = (x0, xi, est_i (n_state,), hn (9,), vrow (K,), ri, vi (3,), Ci (3, 3)) work arrays.
+    Returns the last residual.
+    """
+    x0, xi, est_i, hn, vrow, ri, vi, Ci = w
+    d = x.shape[0]
+    for i in range(d):
+        x0[i] = x[i]
+        xi[i] = 0.0
+    res = 0.0
+    for _it in range(n_iter + 1):
+        for a in range(3):
+            ri[a] = r[a] - xi[a]
+            vi[a] = v[a] - xi[3 + a]
+        e00, e01, e02, e10, e11, e12, e20, e21, e22 = _mech.rodrigues(xi[6], xi[7], xi[8])
+        for j in range(3):
+            Ci[0, j] = e00 * C[0, j] + e01 * C[1, j] + e02 * C[2, j]
+            Ci[1, j] = e10 * C[0, j] + e11 * C[1, j] + e12 * C[2, j]
+            Ci[2, j] = e20 * C[0, j] + e21 * C[1, j] + e22 * C[2, j]
+        for e in range(idx.shape[0]):
+            j = idx[e]
+            if j >= 0:
+                est_i[j] = est[j] + fb_sign[j] * xi[j]
+        y = _obs.evaluate(ty, ri, vi, Ci, rs, vs, hn)
+        for e in range(vrow.shape[0]):
+            vrow[e] = val[e]
+        _obs.augmented_entries(ty, y, idx, vrow, est_i, hn, nominal)
+        for e in range(idx.shape[0]):
+            j = idx[e]
+            if j >= 0:
+                y += vrow[e] * est_i[j]
+        y -= z
+        hx = 0.0
+        for a in range(9):
+            hx += hn[a] * (x0[a] - xi[a])
+        for e in range(idx.shape[0]):
+            j = idx[e]
+            if j >= 0:
+                hx += vrow[e] * (x0[j] - xi[j])
+        res = _obs.wrap(ty, y - hx)
+        _kalman.scalar_gain(P, hn, idx, vrow, R, PhT, K, live)
+        for i in range(d):
+            xi[i] = x0[i] + K[i] * res
+    for i in range(d):
+        x[i] = xi[i]
+    _kalman.joseph_update(P, hn, idx, vrow, R, PhT, K, Mh, live)
+    return res
 
 
 @njit(cache=True, inline="always")

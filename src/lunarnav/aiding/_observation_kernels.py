@@ -27,6 +27,11 @@ Row parameters ``rs, vs``:
 * ``vo_displacement``: ``rs`` the body axis at the baseline start (unit vector, body frame);
   the value is measured against the filter's clone of the pose at the start
   (:func:`relative_position_value`), not at one state;
+* ``zaru``: ``rs`` the body axis (unit vector, body frame), the value the Moon's rate
+  along it, ``w . (C rs)`` [rad/s] (what a gyro at rest reads without errors); ``vs[0]``
+  the IMU interval whose gyro output the row uses, ``vs[1]`` the axis index (the caller
+  compensates that output with its gyro-error estimates: the row is measured minus
+  predicted, :mod:`lunarnav.aiding.rover`);
 * ``star_attitude``: ``rs`` a star direction in body axes and ``vs`` an inertial unit
   vector perpendicular to its catalogue direction ``p`` with ``p x vs`` the attitude axis
   observed: the value ``-(C rs) . vs`` is zero at the true attitude and, to first order,
@@ -57,6 +62,7 @@ __all__ = [
     "state_dependent_entries",
     "sun_heading_value",
     "wrap",
+    "zaru_value",
 ]
 
 _RANGE = TYPE_CODES["range"]
@@ -67,6 +73,7 @@ _ODOMETER = TYPE_CODES["odometer_speed"]
 _NHC_LATERAL = TYPE_CODES["nhc_lateral"]
 _NHC_VERTICAL = TYPE_CODES["nhc_vertical"]
 _ZUPT = TYPE_CODES["zupt"]
+_ZARU = TYPE_CODES["zaru"]
 _SUN = TYPE_CODES["sun_heading"]
 _STAR = TYPE_CODES["star_attitude"]
 _VO = TYPE_CODES["vo_displacement"]
@@ -131,6 +138,23 @@ def ground_velocity_value(r, v, C, rs, vs, hn):
         for a in range(6, 9):
             hn[a] = 0.0
     return rs[0] * (v[0] + _OMEGA * r[1]) + rs[1] * (v[1] - _OMEGA * r[0]) + rs[2] * v[2]
+
+
+@njit(cache=True, inline="always")
+def zaru_value(r, v, C, rs, vs, hn):
+    """The Moon's rate along the body axis ``rs``: ``w . c``, ``c = C rs`` [rad/s] (ZARU).
+
+    Jacobian on ``psi`` of this value: ``w x c`` (``c_nav = c + c x psi``), none on position
+    and velocity.
+    """
+    c0 = C[0, 0] * rs[0] + C[0, 1] * rs[1] + C[0, 2] * rs[2]
+    c1 = C[1, 0] * rs[0] + C[1, 1] * rs[1] + C[1, 2] * rs[2]
+    c2 = C[2, 0] * rs[0] + C[2, 1] * rs[1] + C[2, 2] * rs[2]
+    if hn.shape[0] > 0:
+        for a in range(6):
+            hn[a] = 0.0
+        hn[6], hn[7], hn[8] = -_OMEGA * c1, _OMEGA * c0, 0.0
+    return _OMEGA * c2
 
 
 @njit(cache=True, inline="always")
@@ -235,9 +259,12 @@ def is_relative(ty):
 def evaluate(ty, r, v, C, rs, vs, hn):
     """The measurement of type code ``ty`` at the state ``(r, v, C)`` (Jacobian into ``hn``).
 
-    Unknown codes, ``zaru`` (covariance-only) and ``vo_displacement`` (measured against the
-    cloned pose: :func:`relative_position_value`, which the caller dispatches to with
-    :func:`is_relative`) return NaN (the caller's schedule holds only registered codes).
+    Unknown codes and ``vo_displacement`` (measured against the cloned pose:
+    :func:`relative_position_value`, which the caller dispatches to with :func:`is_relative`)
+    return NaN (the caller's schedule holds only registered codes). ``zaru`` is not dispatched
+    here: its innovation also needs the IMU's increment and compensation
+    (:func:`lunarnav.aiding._closed_loop.zaru_innovation`; its value at a state is
+    :func:`zaru_value`), and the kernels' other rows keep their compiled code unchanged.
     """
     if ty == _RANGE or ty == _PSEUDORANGE:
         return range_value(r, v, C, rs, vs, hn)
@@ -261,17 +288,21 @@ def state_dependent_entries(ty):
 
 
 @njit(cache=True, inline="always")
-def augmented_entries(ty, value, idx, val, est, hn):
+def augmented_entries(ty, value, idx, val, est, hn, nominal):
     """Re-evaluate a row's state-dependent Jacobian entries at the navigated state.
 
-    The odometer's scale factor ``s`` multiplies the forward speed, ``h = (1 + s) v_bx``: its
-    entry ``val[0]`` (state ``idx[0]``) becomes ``v_bx`` at the state (``value``, the row's
-    function there) and the navigation part ``hn`` (9,) is scaled by ``1 + s^`` (``est`` the
-    current estimates); at ``s^ = 0`` and the truth these are the covariance analysis' row.
-    Other kinds' entries are constants (1 on clocks and biases) and stay.
+    The odometer's scale factor ``s`` multiplies the forward speed, ``h = (1 + s) v_bx``: the
+    navigation part ``hn`` (9,) is scaled by ``1 + s^`` (``est`` the current estimates) and,
+    unless ``nominal``, its entry ``val[0]`` (state ``idx[0]``) becomes ``v_bx`` at the state
+    (``value``, the row's function there); with ``nominal`` it keeps the schedule's entry,
+    ``v_bx`` of the reference trajectory (the drive's nominal speed: independent of the
+    measurement noise, :mod:`lunarnav.aiding.montecarlo`). At ``s^ = 0`` and the truth these
+    are the covariance analysis' row. Other kinds' entries are constants (1 on clocks and
+    biases) and stay.
     """
     if ty == _ODOMETER:
-        val[0] = value
+        if not nominal:
+            val[0] = value
         f = 1.0 + est[idx[0]]
         for a in range(hn.shape[0]):
             hn[a] *= f

@@ -29,8 +29,17 @@ The rover's own sensors (:mod:`lunarnav.aiding.rover`: odometer, non-holonomic
 constraint, ZUPT, Sun heading, star tracker, visual odometry) fly the same way: their
 measurement functions (body-axis ground velocity, heading, attitude) are evaluated at the
 true attitude of the track (``Truth.C_ib``) for the simulation and at the navigated one for
-the prediction; the Sun heading's innovation is wrapped to ``(-pi, pi]``. ZARU is not
-simulated (its truth is the IMU's own gyro errors): :func:`montecarlo` refuses it. Visual
+the prediction; the Sun heading's innovation is wrapped to ``(-pi, pi]``. The ZARU's
+measurement is the history's own gyro output over the row's IMU interval
+(:func:`zaru_interval`; the increment the mechanisation integrates) plus the ZARU's own noise;
+the filter compensates it with its gyro-error estimates as the mechanisation does and
+subtracts the Moon's rate in its navigated body axes
+(:func:`lunarnav.aiding._closed_loop.zaru_innovation`, measured minus predicted, the sign of
+the covariance row), so its error is the true gyro bias (and scale factor x the Moon's rate)
+plus that interval's ARW -- the model of the covariance rows (:mod:`lunarnav.aiding.rover`,
+which also says how the correlation of that ARW with the attitude is treated: ignored,
+negligible where ``R >> ARW^2 / dt``). The Observables' ``source_error`` of a ZARU row is the
+gyro's error over its interval, its ``noise`` the ZARU's own. Visual
 odometry measures against the pose at its baseline's start: each history clones its
 navigated position and attitude there (and the EKF copies its covariance rows,
 :func:`lunarnav.aiding._kalman.copy_states`), corrects that clone by the clone states'
@@ -41,14 +50,38 @@ the VO row's Jacobian at the reference trajectory, where its propagation is line
 pose it grew overconfident in the heading VO cannot see, ``docs/physics.md``).
 
 The odometer's model ``(1 + s) v_bx`` is bilinear in the scale factor and the velocity; the
-EKF linearises it at the navigated state (``h = (1 + s^) v_bx,nav``, entry ``v_bx,nav`` on
-``s``). Where the IMU cannot tell the speed itself (accelerometer noise far above the
-odometer's, the scale factor unobservable) that linearisation biases the estimate: with
-perfect gyros on a 2.8 m/s straight track, 20 min, 200 histories, the along-track error's
-mean is 0.0 sigma at VRW 0.1 m/s/sqrt(h), 0.6 sigma at 0.3 and several sigma at 10 m/s/sqrt(h)
-(its std still the covariance analysis' sigma at 0.1 and 0.3); a two-state (v, s) EKF on the
-same numbers shows the same bias, so it is the EKF's, not the kernel's. The covariance
-analysis (linearised about the truth) does not see it.
+plain EKF linearises it at the navigated state before the update (``h = (1 + s^) v_bx,nav``,
+entry ``v_bx,nav`` on ``s``). Where the IMU cannot tell the speed itself (accelerometer noise
+far above the odometer's, the scale factor unobservable) the prior speed error in that entry
+is correlated with the innovation and drifts the scale-factor estimate. Two remedies, both in
+the extended filter (gains mode ``own``):
+
+* the iterated update of such state-dependent rows (``iterations``, default
+  :data:`ITERATIONS`; Gauss-Newton relinearisation at the updated estimate, the iterated EKF
+  of Bell & Cathey 1993, IEEE Trans. Autom. Control 38(2):
+  :func:`lunarnav.aiding._closed_loop.iterated_update`);
+* the scale-factor entry at the nominal speed (``entries="nominal"``, default,
+  :data:`ENTRY_MODES`): the schedule's ``v_bx`` of the reference trajectory -- the traverse
+  the rover drives as planned, whose speed it commands -- instead of the navigated one. Its
+  error is independent of the measurement noise, so it does not correlate with the
+  innovation; the navigation part stays at the (iterated) navigated state.
+
+Perfect gyros on a 2.8 m/s straight track, 20 min, 200 histories, odometer scale factor 2 %,
+along-track error at 20 min (mean, std, the covariance analysis' sigma; mean in standard
+errors):
+
+* VRW 10 m/s/sqrt(h): plain 1434 / 121 / 65.5 m (168 SE); iterated, entry navigated (1 or 3
+  iterations alike) -94 / 66 m (-20 SE: the Jacobian at the posterior carries the odometer's
+  own noise, which the innovation also holds; the bias scales with it: -1.6 m at 0.005 m/s,
+  -224 m at 0.15 m/s); entry nominal -0.3 / 65.8 m (-0.05 SE) plain and -0.1 m (-0.02 SE)
+  iterated (the default);
+* VRW 0.3 m/s/sqrt(h): plain +21.7 / 35.9 / 36.1 m (8.5 SE), iterated navigated -18.9 m
+  (-7.4 SE), nominal -1.9 m (-0.7 SE) plain and +0.4 m (+0.15 SE) iterated; at 0.1 all unbiased
+  (``tests/test_rover_montecarlo.py``).
+
+The radio rows, the other rover rows and the gains mode ``covariance`` are untouched (their
+Jacobians do not depend on the augmented states). The covariance analysis (linearised about
+the truth) does not see either bias.
 
 With ``gains="covariance"`` (:data:`GAIN_MODES`) the histories run the linearised filter
 about the reference trajectory instead (:mod:`lunarnav.aiding._gain_filter`): the same
@@ -68,7 +101,9 @@ measurement errors from ``SeedSequence(seed, spawn_key=(history, STREAM_MEASUREM
 * ``n_sources + 4 + i``: rover sensor ``i`` of :data:`lunarnav.aiding.rover.SENSORS`
   (odometry 0, nhc 1, zupt 2, zaru 3, sun 4, star 5, vo 6): first the truth of its
   augmented state (the odometer scale factor, from its prior sigma), then one normal per
-  row in schedule order; ``(..., n_sources + 4, 1)`` the odometer's slip bursts.
+  row in schedule order (the ZARU, ``i = 3``: its own noise ``zaru_sigma``, the gyro's
+  white noise being in the IMU increments); ``(..., n_sources + 4, 1)`` the odometer's slip
+  bursts.
 
 Runs without rover sensors draw exactly what they drew before (bit-identical results).
 """
@@ -97,7 +132,7 @@ from lunarnav.aiding.measurement_errors import (
     slip_bursts,
     stream_generator,
 )
-from lunarnav.aiding.measurements import DEFAULT_CLOCK
+from lunarnav.aiding.measurements import DEFAULT_CLOCK, TYPE_CODES
 from lunarnav.core import _mechanization as _mech
 from lunarnav.core import imu as _imu
 from lunarnav.core import lincov as _lincov
@@ -107,7 +142,9 @@ from lunarnav.core.navigation_errors import C_ni_along
 from lunarnav.core.strapdown import initial_attitude
 
 __all__ = [
+    "ENTRY_MODES",
     "GAIN_MODES",
+    "ITERATIONS",
     "ROVER_STREAM_OFFSET",
     "STREAM_MEASUREMENTS",
     "AidedSolution",
@@ -124,6 +161,8 @@ __all__ = [
     "sample_process",
     "slip_bursts",
 ]
+
+_ZARU = TYPE_CODES["zaru"]
 
 #: Where the Monte Carlo's Kalman gains come from (``montecarlo(..., gains=...)``): ``own``, the
 #: extended Kalman filter (each history propagates and updates its own covariance, Jacobians
@@ -150,8 +189,19 @@ Sensor = namedtuple("Sensor", "Mg Ma gm_off")
 Bookkeeping = namedtuple(
     "Bookkeeping", "fb_sign reset_step reset_state reset_sigma copy_step copy_dst copy_src clone_steps clone0"
 )
-#: Scalars: ``gm`` [m^3/s^2], ``omega`` [rad/s], ``radius`` [m], ``surface`` (bool).
-Constants = namedtuple("Constants", "gm omega radius surface")
+#: Scalars: ``gm`` [m^3/s^2], ``omega`` [rad/s], ``radius`` [m], ``surface`` (bool), ``iterations``
+#: (int: relinearisations of the extended filter's state-dependent rows, :data:`ITERATIONS`),
+#: ``nominal`` (bool: their augmented entries at the reference trajectory, :data:`ENTRY_MODES`).
+Constants = namedtuple("Constants", "gm omega radius surface iterations nominal")
+#: Where the extended filter evaluates the augmented entries of its state-dependent rows (the
+#: odometer's scale-factor entry ``v_bx``): ``nominal``, the schedule's value on the reference
+#: trajectory (the drive's nominal speed), or ``navigated``, at the (iterated) navigated
+#: state. ``nominal`` is unbiased where ``navigated`` is not (module docstring).
+ENTRY_MODES = ("nominal", "navigated")
+#: Default relinearisations of the extended filter's update on rows whose Jacobian depends on
+#: the state (the odometer's ``(1 + s) v_bx``): the iterated EKF (Bell & Cathey 1993); 0 is the
+#: plain EKF update.
+ITERATIONS = 3
 
 
 @dataclass(frozen=True)
@@ -182,6 +232,10 @@ class MonteCarlo:
         The fixed-interval RTS-smoothed solution of each history (``smooth=True``, gains
         mode ``covariance``; :func:`lunarnav.aiding.smoother.feedback_smooth`) minus the
         truth, same frame as ``position_error``.
+    gyro_bias_estimate : (n_hist, n_dec, 3) [rad/s] or None
+        The filter's estimate of the gyro's random-constant bias (body axes) at the output
+        samples; the true bias is the history's ``ImuErrors`` (true minus estimate: the
+        bias estimation error, e.g. after a ZARU).
     """
 
     history: np.ndarray
@@ -194,6 +248,7 @@ class MonteCarlo:
     gains: str = "own"
     smoothed_position_error: np.ndarray | None = None
     smoothed_velocity_error: np.ndarray | None = None
+    gyro_bias_estimate: np.ndarray | None = None
 
 
 @njit(cache=True, nogil=True)
@@ -204,26 +259,29 @@ def _observe(truth, rows, z_err, z):
     no_h = np.empty(0)
     for mi in range(step.shape[0]):
         k = step[mi]
-        f = _obs.evaluate(mtype[mi], r_true[k], v_true[k], C_true[k], r_src[mi], v_src[mi], no_h)
+        if mtype[mi] == _ZARU:
+            f = _obs.zaru_value(r_true[k], v_true[k], C_true[k], r_src[mi], v_src[mi], no_h)
+        else:
+            f = _obs.evaluate(mtype[mi], r_true[k], v_true[k], C_true[k], r_src[mi], v_src[mi], no_h)
         z[mi] = f + z_err[mi]
     return 0
 
 
 @njit(cache=True, nogil=True, fastmath=True)
 def _filter_history(
-    dth, dvm, truth, rows, z, sensor, book, dyn, const, r0, v0, C0, P0, out_r, out_v, out_P, out_a
+    dth, dvm, truth, rows, z, sensor, book, dyn, const, r0, v0, C0, P0, out_r, out_v, out_P, out_a, out_g
 ):
     """One closed-loop history on IMU increments ``dth, dvm`` (n_steps, 3) [rad, m/s] and
     measurements ``z`` (m,); outputs the errors ``out_r, out_v`` (n_dec, 3), the position
-    covariance ``out_P`` (n_dec, 3, 3) and the attitude error ``out_a`` (n_dec, 3) at the
-    output samples."""
+    covariance ``out_P`` (n_dec, 3, 3), the attitude error ``out_a`` (n_dec, 3) and the gyro
+    bias estimate ``out_g`` (n_dec, 3) [rad/s] at the output samples."""
     r_true, v_true, Cni, dec, C_true = truth
     m_step, m_type, m_idx, m_val, m_R, m_ok, r_src, v_src = rows
     Mg, Ma, gm_off = sensor
     fb_sign, reset_step, reset_state, reset_sigma = book[0], book[1], book[2], book[3]
     copy_step, copy_dst, copy_src, clone_steps, c0 = book[4], book[5], book[6], book[7], book[8]
     A, G, B, qin, phi, q, cpl, qx, dt = dyn
-    gm, omega, radius, surface = const
+    gm, omega, radius, surface, n_iter, nominal = const
     n_steps = dth.shape[0]
     d = P0.shape[0]
     P = P0.copy()
@@ -241,6 +299,9 @@ def _filter_history(
     kc = 0
     ci = 0
     qi = 0
+    # work arrays of the iterated update: x0, x_i, estimates at x_i, h, entries, r_i, v_i, C_i
+    iw = (np.zeros(d), np.zeros(d), np.zeros(d), np.empty(9), np.empty(m_val.shape[1]))
+    iw = (*iw, np.empty(3), np.empty(3), np.empty((3, 3)))
     r = r0.copy()
     v = v0.copy()
     C = C0.copy()
@@ -262,6 +323,20 @@ def _filter_history(
                 if not m_ok[mi]:
                     mi += 1
                     continue
+                if m_type[mi] == _ZARU:
+                    _loop.zaru_update(
+                        z[mi], dth, est, Mg, gm_off, r, v, C, r_src[mi], v_src[mi], dt, hn, x,
+                        m_idx[mi], m_val[mi], m_R[mi], P, PhT, K, Mh, live,
+                    )  # fmt: skip
+                    mi += 1
+                    continue
+                if n_iter > 0 and _obs.state_dependent_entries(m_type[mi]):
+                    _loop.iterated_update(
+                        m_type[mi], z[mi], r, v, C, r_src[mi], v_src[mi], m_idx[mi], m_val[mi], m_R[mi],
+                        est, fb_sign, x, P, PhT, K, Mh, live, n_iter, nominal, iw,
+                    )  # fmt: skip
+                    mi += 1
+                    continue
                 # innovation at the navigated state: y = h(nav) + (augmented estimates) - z
                 vr = m_val[mi]
                 if _obs.is_relative(m_type[mi]):  # against the cloned pose; Jacobian: module docstring
@@ -272,7 +347,7 @@ def _filter_history(
                 if _obs.state_dependent_entries(m_type[mi]):
                     for e in range(vrow.shape[0]):
                         vrow[e] = vr[e]
-                    _obs.augmented_entries(m_type[mi], y, m_idx[mi], vrow, est, hn)
+                    _obs.augmented_entries(m_type[mi], y, m_idx[mi], vrow, est, hn, nominal)
                     vr = vrow
                 for e in range(m_idx.shape[1]):
                     j = m_idx[mi, e]
@@ -305,6 +380,8 @@ def _filter_history(
                 for b in range(3):
                     out_P[di, a, b] = P[a, b]
             _loop.attitude_error_out(C, C_true[k], Cni[k], out_a[di])
+            for a in range(3):
+                out_g[di, a] = est[9 + a]
             di += 1
         if k == n_steps:
             break
@@ -336,7 +413,8 @@ def row_parameters(sched, sources, track):
     Radio rows: the source's position and velocity [m, m/s]; rover rows: their axes and
     reference directions (:mod:`lunarnav.aiding._observation_kernels`), from the row's
     ``axis`` and the true attitude and local level of its step; a visual-odometry row: its
-    body axis and, in ``vs[0]``, the sample its baseline started at (the clone's).
+    body axis and, in ``vs[0]``, the sample its baseline started at (the clone's); ZARU rows:
+    the body axis and ``(interval, axis, 0)`` (:func:`zaru_interval`).
     """
     m = sched.step.size
     r_src, v_src = np.zeros((m, 3)), np.zeros((m, 3))
@@ -363,6 +441,11 @@ def row_parameters(sched, sources, track):
             C_ni = track.C_nb[k[sun]] @ np.swapaxes(track.C_ib[k[sun]], -1, -2)  # rows e, n, u
             r_src[rover[sun]] = C_ni[:, 1, :]
             v_src[rover[sun]] = C_ni[:, 2, :]
+        zaru = ty == codes["zaru"]
+        if zaru.any():
+            r_src[rover[zaru]] = eye[ax[zaru]]
+            v_src[rover[zaru], 0] = zaru_interval(track, k[zaru])
+            v_src[rover[zaru], 1] = ax[zaru]
         star = ty == codes["star_attitude"]
         if star.any():
             a = ax[star]
@@ -370,6 +453,22 @@ def row_parameters(sched, sources, track):
             r_src[rover[star]] = np.einsum("nji,nj->ni", track.C_ib[k[star]], p)  # C_true^T p
             v_src[rover[star]] = q
     return np.ascontiguousarray(r_src), np.ascontiguousarray(v_src)
+
+
+def zaru_interval(track, step):
+    """The IMU interval (n,) int64 whose gyro output a ZARU row at sample ``step`` (n,) uses.
+
+    The interval that ends at the row's sample (the data a causal filter has then) while
+    the rover was at rest over it; at the first sample of a stop (the interval before it
+    still moving: raised-cosine ramp) the one that starts there; at the last sample of the
+    track, the one that ends there. So the interval lies inside the stop unless the stop is a
+    single sample.
+    """
+    step = np.asarray(step, np.int64)
+    last = track.t.size - 1
+    before = np.maximum(step - 1, 0)
+    rest_before = (step >= 1) & (track.speed[before] <= _rover.AT_REST)
+    return np.where(rest_before | (step == last), before, step).astype(np.int64)
 
 
 @dataclass(frozen=True)
@@ -442,6 +541,14 @@ class _Run:
     La: np.ndarray
     t: np.ndarray
     source_names: tuple
+    gyro_arw: float = 0.0
+    zaru: tuple | None = None  # ZARU rows: (row, interval, axis, true body rate [rad/s]) (n,) each
+
+
+def _iterations(n):
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 0 <= n <= 20:
+        raise ValueError(f"montecarlo: iterations must be an integer in [0, 20], got {n!r}")
+    return int(n)
 
 
 def _factor(P):
@@ -483,7 +590,9 @@ def _relative_truth(truth, rows, dt, z):
         )
 
 
-def _prepare(cov, track, model, sources, vertical):
+def _prepare(cov, track, model, sources, vertical, iterations=ITERATIONS, entries="nominal"):
+    if entries not in ENTRY_MODES:
+        raise ValueError(f"montecarlo: entries must be one of {', '.join(ENTRY_MODES)}, got {entries!r}")
     model = _imu.resolve_imu(model)
     sched = cov.schedule
     st = sched.states
@@ -491,6 +600,9 @@ def _prepare(cov, track, model, sources, vertical):
     dec = np.searchsorted(track.t, cov.t_cov).astype(np.int64)
     sources = list(sources)
     r_src, v_src = row_parameters(sched, sources, track)
+    zr = np.flatnonzero(sched.mtype == _ZARU)
+    zk, za = v_src[zr, 0].astype(np.int64), sched.axis[zr]
+    zaru = (zr, zk, za, track.dtheta_b[zk, za] / float(track.dt)) if zr.size else None
     return _Run(
         sched,
         Truth(
@@ -504,21 +616,35 @@ def _prepare(cov, track, model, sources, vertical):
         Sensor(np.ascontiguousarray(Mg), np.ascontiguousarray(Ma), st.gm_offsets),
         _bookkeeping(st),
         dynamics(track, model, st, vertical),
-        Constants(GM_MOON, OMEGA_MOON, float(np.linalg.norm(track.r_i[0])), vertical == "surface"),
+        Constants(
+            GM_MOON,
+            OMEGA_MOON,
+            float(np.linalg.norm(track.r_i[0])),
+            vertical == "surface",
+            _iterations(iterations),
+            entries == "nominal",
+        ),
         cov.P0,
         _factor(cov.P0[0:3, 0:3]),
         _factor(cov.P0[3:6, 3:6]),
         _factor(cov.attitude_extra),
         np.asarray(track.t, float),
         tuple(s.name for s in sources),
+        float(model.gyro_arw),
+        zaru,
     )
 
 
-def _observables(run, clock, master_seed, history, rover=None):
+def _observables(run, clock, master_seed, history, rover=None, dth=None):
     sched = run.sched
+    dt = float(run.dyn.dt)
     err = measurement_errors(
-        sched, len(run.source_names), clock, master_seed, history, float(run.dyn.dt), rover=rover
+        sched, len(run.source_names), clock, master_seed, history, dt, rover=rover, gyro_arw=run.gyro_arw
     )
+    if run.zaru is not None:
+        # the ZARU's truth is the history's own gyro output: its error over the row's interval
+        row, kz, ax, w_true = run.zaru
+        err.source[row] += np.asarray(dth)[kz, ax] / dt - w_true
     z = np.empty(sched.step.size)
     _observe(run.truth, run.rows, err.total, z)
     if run.book.clone0 >= 0:  # visual odometry: against the true pose at the baseline start
@@ -553,13 +679,19 @@ def _observables(run, clock, master_seed, history, rover=None):
     )
 
 
-def observables(cov, track, model, sources, master_seed, history, clock=None, vertical="surface", rover=None):
+def observables(
+    cov, track, model, sources, master_seed, history, clock=None, vertical="surface", rover=None, dtheta=None
+):
     """The simulated measurements of one history, exactly as :func:`montecarlo` feeds its filter.
 
     Parameters
     ----------
     cov, track, model, sources, clock, vertical, rover : as for :func:`montecarlo`
     master_seed, history : int
+    dtheta : (n_steps, 3) [rad] or None
+        The history's measured angle increments, which a ZARU row's value is made of (only
+        read when the schedule has ZARU rows); None: drawn as :func:`montecarlo` draws them
+        by default (pass the replayed ones for a Monte Carlo on ``increments``).
 
     Returns
     -------
@@ -567,7 +699,9 @@ def observables(cov, track, model, sources, master_seed, history, clock=None, ve
     """
     clock = DEFAULT_CLOCK if clock is None else clock
     run = _prepare(cov, track, model, sources, vertical)
-    return _observables(run, clock, master_seed, history, rover)
+    if run.zaru is not None and dtheta is None:
+        dtheta = _sample_increments(track, _imu.resolve_imu(model), master_seed, np.array([history]))[1][0]
+    return _observables(run, clock, master_seed, history, rover, dtheta)
 
 
 @dataclass(frozen=True)
@@ -599,9 +733,12 @@ def _apply_attitude_error(C0, psi):
     return rotvec_to_dcm(-np.asarray(psi, float)) @ C0
 
 
-def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P, out_a, shared=None, res=None):
+def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P, out_a, shared=None, res=None, out_g=None):
     """One history: the extended filter (``shared`` None) or, with ``shared = (h_nav, gains)``,
-    the linearised filter on the covariance analysis' gains (residuals into ``res`` (m,))."""
+    the linearised filter on the covariance analysis' gains (residuals into ``res`` (m,)); the
+    gyro bias estimates into ``out_g`` (n_dec, 3) (None: not kept)."""
+    if out_g is None:
+        out_g = np.zeros_like(out_a)
     if shared is not None:
         _gain_filter.gain_history(
             np.ascontiguousarray(dth, dtype=float),
@@ -622,6 +759,7 @@ def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P, out_a, share
             out_v,
             out_a,
             res,
+            out_g,
         )
         return
     _filter_history(
@@ -642,6 +780,7 @@ def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P, out_a, share
         out_v,
         out_P,
         out_a,
+        out_g,
     )
 
 
@@ -663,8 +802,9 @@ def _shared_gains(cov, gains):
 
 
 def filter_history(
-    cov, track, model, sources, dtheta, dv, obs, initial_attitude, vertical="surface", gains="own"
-):
+    cov, track, model, sources, dtheta, dv, obs, initial_attitude, vertical="surface", gains="own",
+    iterations=ITERATIONS, entries="nominal",
+):  # fmt: skip
     """Run the aided filter on external IMU increments and observables (one history).
 
     The same compiled filter as :func:`montecarlo`: fed the IMU increments of a history
@@ -684,13 +824,15 @@ def filter_history(
     gains : str
         One of :data:`GAIN_MODES` (as for :func:`montecarlo`); with ``covariance`` the
         position covariance returned is the covariance analysis'.
+    iterations, entries : int, str
+        As for :func:`montecarlo`.
 
     Returns
     -------
     AidedSolution
     """
     shared = _shared_gains(cov, gains)
-    run = _prepare(cov, track, model, sources, vertical)
+    run = _prepare(cov, track, model, sources, vertical, iterations, entries)
     sched = run.sched
     if obs.value.shape != sched.step.shape or not np.array_equal(obs.step, sched.step):
         raise ValueError(
@@ -738,6 +880,8 @@ def montecarlo(
     rover=None,
     gains="own",
     smooth=False,
+    iterations=ITERATIONS,
+    entries="nominal",
 ):
     """Closed-loop filter runs on IMU histories (Monte Carlo check of the covariance analysis).
 
@@ -790,6 +934,15 @@ def montecarlo(
         whose smoother gains are computed once from the covariance analysis). Gains mode
         ``covariance`` only: the extended filter's smoother would need every history's own
         covariance at every sample.
+    iterations : int, 0 .. 20
+        Gains mode ``own``: relinearisations of the update of the rows whose Jacobian depends
+        on the state (the odometer), the iterated EKF (:data:`ITERATIONS`; 0 the plain EKF
+        update; module docstring). The other rows, and the ``covariance`` mode, do not use it.
+    entries : str
+        One of :data:`ENTRY_MODES`: gains mode ``own``, where the state-dependent rows'
+        augmented entries (the odometer's scale-factor entry) are evaluated -- ``nominal``
+        (default, the reference trajectory's speed) or ``navigated`` (at the iterated
+        navigated state).
 
     Returns
     -------
@@ -801,18 +954,14 @@ def montecarlo(
     model = _imu.resolve_imu(model)
     clock = DEFAULT_CLOCK if clock is None else clock
     histories = np.atleast_1d(np.asarray(histories, np.int64))
-    if np.any(cov.schedule.mtype == _rover.TYPE_CODES["zaru"]):
-        raise ValueError(
-            "aiding Monte Carlo: zaru is not simulated (its truth is the IMU's own gyro errors); "
-            "fly it in the covariance analysis only"
-        )
-    run = _prepare(cov, track, model, sources, vertical)
+    run = _prepare(cov, track, model, sources, vertical, iterations, entries)
     dec = run.truth.dec
     n_hist = histories.size
     out_r = np.zeros((n_hist, dec.size, 3))
     out_v = np.zeros((n_hist, dec.size, 3))
     out_P = np.zeros((n_hist, dec.size, 3, 3))
     out_a = np.zeros((n_hist, dec.size, 3))
+    out_g = np.zeros((n_hist, dec.size, 3))
     kept = [None] * n_hist
     inc = increments or (lambda h: _sample_increments(track, model, master_seed, h))
     m = run.sched.step.size
@@ -822,7 +971,7 @@ def montecarlo(
         out_sv = np.zeros((n_hist, dec.size, 3))
 
     def one(i, dth, dvm, C0):
-        obs = _observables(run, clock, master_seed, histories[i], rover)
+        obs = _observables(run, clock, master_seed, histories[i], rover, dth)
         res = np.zeros(m)
         C0 = _apply_attitude_error(C0, obs.initial_attitude_error)
         _run_history(
@@ -839,6 +988,7 @@ def montecarlo(
             out_a[i],
             shared,
             res,
+            out_g[i],
         )
         if smooth:
             _smoother.feedback_smooth(sg, res, run.truth.Cni[dec], out_r[i], out_v[i], out_sr[i], out_sv[i])
@@ -882,6 +1032,7 @@ def montecarlo(
         gains=gains,
         smoothed_position_error=out_sr if smooth else None,
         smoothed_velocity_error=out_sv if smooth else None,
+        gyro_bias_estimate=out_g,
     )
 
 
