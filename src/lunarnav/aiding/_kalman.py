@@ -68,19 +68,11 @@ def live_states(P0, q, cpl, reset_state):
 
 
 @njit(cache=True, inline="always")
-def joseph_update(P, hn, idx, val, R, PhT, K, Mh, live):
-    """One scalar update of ``P`` in place (Joseph form); leaves the gain in ``K``.
-
-    ``P <- (I - K h) P (I - K h)^T + K R K^T``, ``K = P h^T / (h P h^T + R)`` with ``h`` =
-    ``hn`` (9,) on ``[dr, dv, psi]`` plus ``val[q]`` at state ``idx[q]`` (``idx < 0``
-    unused). ``PhT``, ``K``, ``Mh`` (n_state,) are work arrays (zeroed once). Rows without
-    attitude entries (all radio rows) skip the three zero ``psi`` columns (:func:`nav_width`);
-    only the ``live`` states (:func:`live_states`) are visited.
-    """
-    nl = live.shape[0]
+def p_h(P, hn, idx, val, live, out):
+    """``out[i] = (P h^T)_i`` over the ``live`` states, ``h`` as in :func:`joseph_update`."""
     ne = idx.shape[0]
     nh = nav_width(hn)
-    for ii in range(nl):
+    for ii in range(live.shape[0]):
         i = live[ii]
         acc = 0.0
         for l in range(nh):
@@ -89,7 +81,18 @@ def joseph_update(P, hn, idx, val, R, PhT, K, Mh, live):
             j = idx[q]
             if j >= 0:
                 acc += P[i, j] * val[q]
-        PhT[i] = acc
+        out[i] = acc
+
+
+@njit(cache=True, inline="always")
+def scalar_gain(P, hn, idx, val, R, PhT, K, live):
+    """The gain ``K = P h^T / (h P h^T + R)`` of one scalar row into ``K``, ``P`` unchanged
+    (the first half of :func:`joseph_update`, and the iterated update's relinearised gains);
+    ``PhT`` holds ``P h^T``."""
+    nl = live.shape[0]
+    ne = idx.shape[0]
+    nh = nav_width(hn)
+    p_h(P, hn, idx, val, live, PhT)
     s = R
     for l in range(nh):
         s += hn[l] * PhT[l]
@@ -100,6 +103,21 @@ def joseph_update(P, hn, idx, val, R, PhT, K, Mh, live):
     for ii in range(nl):
         i = live[ii]
         K[i] = PhT[i] / s
+    return 0
+
+
+@njit(cache=True, inline="always")
+def joseph_update(P, hn, idx, val, R, PhT, K, Mh, live):
+    """One scalar update of ``P`` in place (Joseph form); leaves the gain in ``K``.
+
+    ``P <- (I - K h) P (I - K h)^T + K R K^T``, ``K = P h^T / (h P h^T + R)`` with ``h`` =
+    ``hn`` (9,) on ``[dr, dv, psi]`` plus ``val[q]`` at state ``idx[q]`` (``idx < 0``
+    unused). ``PhT``, ``K``, ``Mh`` (n_state,) are work arrays (zeroed once). Rows without
+    attitude entries (all radio rows) skip the three zero ``psi`` columns (:func:`nav_width`);
+    only the ``live`` states (:func:`live_states`) are visited.
+    """
+    scalar_gain(P, hn, idx, val, R, PhT, K, live)
+    nl = live.shape[0]
     # (I - K h) P
     for ii in range(nl):
         i = live[ii]
@@ -107,16 +125,7 @@ def joseph_update(P, hn, idx, val, R, PhT, K, Mh, live):
             j = live[jj]
             P[i, j] -= K[i] * PhT[j]
     # ... (I - K h)^T + K R K^T
-    for ii in range(nl):
-        i = live[ii]
-        acc = 0.0
-        for l in range(nh):
-            acc += P[i, l] * hn[l]
-        for q in range(ne):
-            j = idx[q]
-            if j >= 0:
-                acc += P[i, j] * val[q]
-        Mh[i] = acc
+    p_h(P, hn, idx, val, live, Mh)
     for ii in range(nl):
         i = live[ii]
         for jj in range(nl):
@@ -129,36 +138,6 @@ def joseph_update(P, hn, idx, val, R, PhT, K, Mh, live):
             a = 0.5 * (P[i, j] + P[j, i])
             P[i, j] = a
             P[j, i] = a
-
-
-@njit(cache=True, inline="always")
-def scalar_gain(P, hn, idx, val, R, PhT, K, live):
-    """The gain ``K = P h^T / (h P h^T + R)`` of one scalar row into ``K``, ``P`` unchanged
-    (the first half of :func:`joseph_update`; the iterated update's relinearised gains)."""
-    nl = live.shape[0]
-    ne = idx.shape[0]
-    nh = nav_width(hn)
-    for ii in range(nl):
-        i = live[ii]
-        acc = 0.0
-        for l in range(nh):
-            acc += P[i, l] * hn[l]
-        for q in range(ne):
-            j = idx[q]
-            if j >= 0:
-                acc += P[i, j] * val[q]
-        PhT[i] = acc
-    s = R
-    for l in range(nh):
-        s += hn[l] * PhT[l]
-    for q in range(ne):
-        j = idx[q]
-        if j >= 0:
-            s += val[q] * PhT[j]
-    for ii in range(nl):
-        i = live[ii]
-        K[i] = PhT[i] / s
-    return 0
 
 
 @njit(cache=True, inline="always")
