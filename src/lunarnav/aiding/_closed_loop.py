@@ -1,6 +1,6 @@
 """Compiled steps the two closed-loop filters of the Monte Carlo share (numba, inlined).
 
-The extended Kalman filter (:func:`lunarnav.aiding.montecarlo._filter_history`) and the
+The extended Kalman filter (:func:`lunarnav.aiding._extended_filter.extended_history`) and the
 linearised filter on the covariance analysis' gains
 (:func:`lunarnav.aiding._gain_filter.gain_history`) differ only in where their gains come
 from; what they do to the navigation state is the same and lives here once:

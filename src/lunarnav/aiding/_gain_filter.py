@@ -6,7 +6,7 @@ its own IMU increments with the strapdown engine's step
 (:func:`lunarnav.core._mechanization.advance`), simulates its own measurements and forms
 its own innovations at its navigated state (the same observation kernels,
 :mod:`lunarnav.aiding._observation_kernels`, as the extended Kalman filter of
-:func:`lunarnav.aiding.montecarlo._filter_history`), and feeds the estimate back -- but the
+:func:`lunarnav.aiding._extended_filter.extended_history`), and feeds the estimate back -- but the
 gain ``K`` of each scalar row is the covariance analysis' (stored with
 ``store_gains=True``), and the innovation's partial prediction ``h x`` of the sequential
 scalar updates uses the covariance analysis' Jacobian ``h`` (at the true state), so ``K``,

@@ -116,8 +116,7 @@ import numpy as np
 from numba import njit
 from scipy.special import gammaincinv
 
-from lunarnav.aiding import _closed_loop as _loop
-from lunarnav.aiding import _gain_filter, _kalman
+from lunarnav.aiding import _extended_filter, _gain_filter
 from lunarnav.aiding import _observation_kernels as _obs
 from lunarnav.aiding import rover as _rover
 from lunarnav.aiding import smoother as _smoother
@@ -133,7 +132,6 @@ from lunarnav.aiding.measurement_errors import (
     stream_generator,
 )
 from lunarnav.aiding.measurements import DEFAULT_CLOCK, TYPE_CODES
-from lunarnav.core import _mechanization as _mech
 from lunarnav.core import imu as _imu
 from lunarnav.core import lincov as _lincov
 from lunarnav.core.constants import GM_MOON, OMEGA_MOON
@@ -264,138 +262,6 @@ def _observe(truth, rows, z_err, z):
         else:
             f = _obs.evaluate(mtype[mi], r_true[k], v_true[k], C_true[k], r_src[mi], v_src[mi], no_h)
         z[mi] = f + z_err[mi]
-    return 0
-
-
-@njit(cache=True, nogil=True, fastmath=True)
-def _filter_history(
-    dth, dvm, truth, rows, z, sensor, book, dyn, const, r0, v0, C0, P0, out_r, out_v, out_P, out_a, out_g
-):
-    """One closed-loop history on IMU increments ``dth, dvm`` (n_steps, 3) [rad, m/s] and
-    measurements ``z`` (m,); outputs the errors ``out_r, out_v`` (n_dec, 3), the position
-    covariance ``out_P`` (n_dec, 3, 3), the attitude error ``out_a`` (n_dec, 3) and the gyro
-    bias estimate ``out_g`` (n_dec, 3) [rad/s] at the output samples."""
-    r_true, v_true, Cni, dec, C_true = truth
-    m_step, m_type, m_idx, m_val, m_R, m_ok, r_src, v_src = rows
-    Mg, Ma, gm_off = sensor
-    fb_sign, reset_step, reset_state, reset_sigma = book[0], book[1], book[2], book[3]
-    copy_step, copy_dst, copy_src, clone_steps, c0 = book[4], book[5], book[6], book[7], book[8]
-    A, G, B, qin, phi, q, cpl, qx, dt = dyn
-    gm, omega, radius, surface, n_iter, nominal = const
-    n_steps = dth.shape[0]
-    d = P0.shape[0]
-    P = P0.copy()
-    Y = np.zeros((9, d))
-    Pn = np.empty((9, 9))
-    PhT = np.zeros(d)
-    K = np.zeros(d)
-    Mh = np.zeros(d)
-    live = _kalman.live_states(P0, q, cpl, np.concatenate((reset_state, copy_dst)))
-    hn = np.empty(9)
-    vrow = np.empty(m_val.shape[1])
-    pr = r0.copy()  # the visual odometry's cloned pose (position, C_ib) and its sample
-    pC = C0.copy()
-    no_h = np.empty(0)
-    kc = 0
-    ci = 0
-    qi = 0
-    # work arrays of the iterated update: x0, x_i, estimates at x_i, h, entries, r_i, v_i, C_i
-    iw = (np.zeros(d), np.zeros(d), np.zeros(d), np.empty(9), np.empty(m_val.shape[1]))
-    iw = (*iw, np.empty(3), np.empty(3), np.empty((3, 3)))
-    r = r0.copy()
-    v = v0.copy()
-    C = C0.copy()
-    est = np.zeros(d)  # sensor and augmented estimates (state-indexed; nav entries unused)
-    x = np.zeros(d)
-    eg = np.empty(3)
-    ea = np.empty(3)
-    n_m = m_step.shape[0]
-    mi = 0
-    di = 0
-    ri = 0
-    gx, gy, gz = _mech.gravity(r[0], r[1], r[2], gm)
-    for k in range(n_steps + 1):
-        ri = _kalman.reset_states(P, k, reset_step, reset_state, reset_sigma, ri, est)
-        if mi < n_m and m_step[mi] == k:
-            for i in range(d):
-                x[i] = 0.0
-            while mi < n_m and m_step[mi] == k:
-                if not m_ok[mi]:
-                    mi += 1
-                    continue
-                if m_type[mi] == _ZARU:
-                    _loop.zaru_update(
-                        z[mi], dth, est, Mg, gm_off, r, v, C, r_src[mi], v_src[mi], dt, hn, x,
-                        m_idx[mi], m_val[mi], m_R[mi], P, PhT, K, Mh, live,
-                    )  # fmt: skip
-                    mi += 1
-                    continue
-                if n_iter > 0 and _obs.state_dependent_entries(m_type[mi]):
-                    _loop.iterated_update(
-                        m_type[mi], z[mi], r, v, C, r_src[mi], v_src[mi], m_idx[mi], m_val[mi], m_R[mi],
-                        est, fb_sign, x, P, PhT, K, Mh, live, n_iter, nominal, iw,
-                    )  # fmt: skip
-                    mi += 1
-                    continue
-                # innovation at the navigated state: y = h(nav) + (augmented estimates) - z
-                vr = m_val[mi]
-                if _obs.is_relative(m_type[mi]):  # against the cloned pose; Jacobian: module docstring
-                    y = _obs.relative_position_value(r, pr, pC, r_src[mi], (k - kc) * dt, no_h, no_h)
-                    _obs.relative_reference_jacobian(vr, (k - kc) * dt, hn)
-                else:
-                    y = _obs.evaluate(m_type[mi], r, v, C, r_src[mi], v_src[mi], hn)
-                if _obs.state_dependent_entries(m_type[mi]):
-                    for e in range(vrow.shape[0]):
-                        vrow[e] = vr[e]
-                    _obs.augmented_entries(m_type[mi], y, m_idx[mi], vrow, est, hn, nominal)
-                    vr = vrow
-                for e in range(m_idx.shape[1]):
-                    j = m_idx[mi, e]
-                    if j >= 0:
-                        y += vr[e] * est[j]
-                y -= z[mi]
-                hx = 0.0
-                for l in range(_kalman.nav_width(hn)):
-                    hx += hn[l] * x[l]
-                for e in range(m_idx.shape[1]):
-                    j = m_idx[mi, e]
-                    if j >= 0:
-                        hx += vr[e] * x[j]
-                res = _obs.wrap(m_type[mi], y - hx)  # angles: to (-pi, pi]
-                _kalman.joseph_update(P, hn, m_idx[mi], vr, m_R[mi], PhT, K, Mh, live)
-                for i in range(d):
-                    x[i] += K[i] * res
-                mi += 1
-            gx, gy, gz = _loop.feed_back(x, r, v, C, est, fb_sign, surface, radius, omega, gm)
-            if c0 >= 0:
-                _loop.feed_back_clone(x, c0, pr, pC)
-        if di < dec.shape[0] and dec[di] == k:
-            e0, e1, e2 = r[0] - r_true[k, 0], r[1] - r_true[k, 1], r[2] - r_true[k, 2]
-            f0 = v[0] - v_true[k, 0] + omega * e1
-            f1 = v[1] - v_true[k, 1] - omega * e0
-            f2 = v[2] - v_true[k, 2]
-            for a in range(3):
-                out_r[di, a] = Cni[k, a, 0] * e0 + Cni[k, a, 1] * e1 + Cni[k, a, 2] * e2
-                out_v[di, a] = Cni[k, a, 0] * f0 + Cni[k, a, 1] * f1 + Cni[k, a, 2] * f2
-                for b in range(3):
-                    out_P[di, a, b] = P[a, b]
-            _loop.attitude_error_out(C, C_true[k], Cni[k], out_a[di])
-            for a in range(3):
-                out_g[di, a] = est[9 + a]
-            di += 1
-        if k == n_steps:
-            break
-        # ---- the clone copies at the end of the sample (covariance and cloned pose)
-        ci = _kalman.copy_states(P, k, copy_step, copy_dst, copy_src, ci)
-        if qi < clone_steps.shape[0] and clone_steps[qi] == k:
-            kc = k
-        qi = _loop.take_clone(k, clone_steps, qi, r, C, pr, pC)
-        # ---- the compensated IMU step, the slow states' estimates
-        gx, gy, gz = _loop.imu_step(
-            dth[k], dvm[k], est, Mg, Ma, gm_off, eg, ea, r, v, C, gx, gy, gz, dt, gm, omega, radius, surface
-        )
-        _loop.propagate_estimates(est, phi, cpl, dt)
-        _kalman.propagate(P, A[k], G[k], B[k], qin, phi, q, cpl, qx, dt, Y, Pn, live)
     return 0
 
 
@@ -762,7 +628,7 @@ def _run_history(run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P, out_a, share
             out_g,
         )
         return
-    _filter_history(
+    _extended_filter.extended_history(
         np.ascontiguousarray(dth, dtype=float),
         np.ascontiguousarray(dvm, dtype=float),
         run.truth,
