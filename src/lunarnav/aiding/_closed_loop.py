@@ -13,7 +13,8 @@ from; what they do to the navigation state is the same and lives here once:
   mechanise it with the strapdown engine's step (:func:`lunarnav.core._mechanization.advance`);
 * :func:`propagate_estimates` -- the slow states' estimates over one step (Gauss-Markov
   decay, integrating pairs such as the clock's bias and drift);
-* :func:`attitude_error_out` -- the attitude error in the error frame, the filters' output;
+* :func:`navigation_error_out`, :func:`attitude_error_out` -- the position, velocity and attitude
+  errors in the error frame, the filters' output;
 * :func:`feed_back_clone`, :func:`take_clone` -- the visual odometry's clone of the pose
   (position and ``C_ib`` at the baseline start, :mod:`lunarnav.aiding.rover`): corrected by
   the clone states' estimates like the pose itself, re-taken at each baseline start.
@@ -41,6 +42,7 @@ __all__ = [
     "gyro_error_estimate",
     "imu_step",
     "iterated_update",
+    "navigation_error_out",
     "propagate_estimates",
     "take_clone",
     "zaru_innovation",
@@ -228,6 +230,24 @@ def propagate_estimates(est, phi, cpl, dt):
             est[a] *= f
     for e in range(cpl.shape[0]):
         est[cpl[e, 0]] += dt * est[cpl[e, 1]]
+    return 0
+
+
+@njit(cache=True, inline="always")
+def navigation_error_out(r, v, r_true, v_true, Cni, omega, out_r, out_v):
+    """The navigated state's position and Moon-relative velocity errors in the error frame.
+
+    ``r, v`` (3,) navigated and ``r_true, v_true`` (3,) true inertial position and velocity
+    [m, m/s]; ``Cni`` (3, 3) inertial -> error frame; ``omega`` [rad/s] the Moon's rate about
+    inertial z. ``out_r = Cni (r - r_true)`` [m], ``out_v = Cni (dv - w x dr)`` [m/s].
+    """
+    e0, e1, e2 = r[0] - r_true[0], r[1] - r_true[1], r[2] - r_true[2]
+    f0 = v[0] - v_true[0] + omega * e1
+    f1 = v[1] - v_true[1] - omega * e0
+    f2 = v[2] - v_true[2]
+    for a in range(3):
+        out_r[a] = Cni[a, 0] * e0 + Cni[a, 1] * e1 + Cni[a, 2] * e2
+        out_v[a] = Cni[a, 0] * f0 + Cni[a, 1] * f1 + Cni[a, 2] * f2
     return 0
 
 

@@ -155,13 +155,7 @@ def gain_history(
             if c0 >= 0:
                 _loop.feed_back_clone(x, c0, pr, pC)
         if di < dec.shape[0] and dec[di] == k:
-            e0, e1, e2 = r[0] - r_true[k, 0], r[1] - r_true[k, 1], r[2] - r_true[k, 2]
-            f0 = v[0] - v_true[k, 0] + omega * e1
-            f1 = v[1] - v_true[k, 1] - omega * e0
-            f2 = v[2] - v_true[k, 2]
-            for a in range(3):
-                out_r[di, a] = Cni[k, a, 0] * e0 + Cni[k, a, 1] * e1 + Cni[k, a, 2] * e2
-                out_v[di, a] = Cni[k, a, 0] * f0 + Cni[k, a, 1] * f1 + Cni[k, a, 2] * f2
+            _loop.navigation_error_out(r, v, r_true[k], v_true[k], Cni[k], omega, out_r[di], out_v[di])
             _loop.attitude_error_out(C, C_true[k], Cni[k], out_a[di])
             for a in range(3):
                 out_g[di, a] = est[9 + a]
