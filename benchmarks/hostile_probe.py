@@ -17,6 +17,10 @@ checkout, as ``benchmarks/config_refusal.py``). Counted:
   no traceback);
 * a traceback of the project's own (any other exception, or a message of several lines);
 * a hang (no answer within the timeout);
+* a documented leniency: a value above any physical range (``huge 1e300``) accepted on a key
+  whose schema node carries an ``x-leniency`` note (the one home of the list: the schema;
+  ``config/README.md`` lists them, generated from it), e.g. a correlation time, for which any
+  positive value is a valid model;
 * silently accepted.
 
 It prints the counts, every traceback and every accepted case (an accepted value is not
@@ -179,9 +183,11 @@ def _set(cfg, path, value):
 
 
 def catalogue():
-    """``[(label, config or None, yaml text or None)]``: every generated case."""
+    """``[(label, config or None, yaml text or None, leniency or None)]``: every generated case
+    (``leniency``: the key's ``x-leniency`` note when the value is the huge one)."""
     out = []
     for path, node in leaves():
+        note = _resolve(node).get("x-leniency")
         for label, value in bad_values(node):
             cfg = copy.deepcopy(BASE)
             if label == "unknown key":
@@ -200,27 +206,33 @@ def catalogue():
                 except (KeyError, IndexError, TypeError):
                     continue
             where = ".".join(str(p) for p in path) or "config"
-            out.append((f"{where} = {label}", cfg, None))
+            out.append((f"{where} = {label}", cfg, None, note if label == "huge 1e300" else None))
     base = yaml.safe_dump(BASE, sort_keys=False)
     out.append(
         (
             "duplicate key (histories twice)",
             None,
             base.replace("histories: 2\n", "histories: 2\n    histories: 2000\n", 1),
+            None,
         )
     )
-    out.append(("duplicate top-level key", None, base + "seed: 8\n"))
-    out.append(("nesting 3000 deep", None, base + "sky: " + "[" * 3000 + "]" * 3000 + "\n"))
+    out.append(("duplicate top-level key", None, base + "seed: 8\n", None))
+    out.append(("nesting 3000 deep", None, base + "sky: " + "[" * 3000 + "]" * 3000 + "\n", None))
     out.append(
-        ("nesting 100 deep mappings", None, base + "published: " + "{a: " * 100 + "1" + "}" * 100 + "\n")
+        (
+            "nesting 100 deep mappings",
+            None,
+            base + "published: " + "{a: " * 100 + "1" + "}" * 100 + "\n",
+            None,
+        )
     )
     bomb = "a: &a [x, x, x, x, x, x, x, x, x, x]\n" + "".join(
         f"{c}: &{c} [{', '.join(['*' + p] * 10)}]\n" for p, c in zip("abcdefgh", "bcdefghi")
     )
-    out.append(("alias bomb under an unknown key", None, base + bomb))
-    out.append(("empty file", None, ""))
-    out.append(("a list at the top", None, "- 1\n- 2\n"))
-    out.append(("tab indentation", None, "scenarios:\n\ts: {tracks: [circle]}\n"))
+    out.append(("alias bomb under an unknown key", None, base + bomb, None))
+    out.append(("empty file", None, "", None))
+    out.append(("a list at the top", None, "- 1\n- 2\n", None))
+    out.append(("tab indentation", None, "scenarios:\n\ts: {tracks: [circle]}\n", None))
     return out
 
 
@@ -296,28 +308,32 @@ def main():
     t0 = time.perf_counter()
     assert classify(copy.deepcopy(BASE), None)[0] == "accepted", classify(copy.deepcopy(BASE), None)
     cases = catalogue()
-    counts = {"refused": 0, "traceback": 0, "hang": 0, "accepted": 0}
-    report = {"traceback": [], "hang": [], "accepted": []}
-    for label, cfg, text in cases:
+    counts = {"refused": 0, "traceback": 0, "hang": 0, "leniency": 0, "accepted": 0}
+    report = {"traceback": [], "hang": [], "leniency": [], "accepted": []}
+    for label, cfg, text, note in cases:
         kind, msg = classify(cfg, text)
+        if kind == "accepted" and note:
+            kind, msg = "leniency", note
         counts[kind] += 1
         if kind in report:
             report[kind].append((label, msg))
     t_proc = time.perf_counter() - t0
     print(f"in process: {len(cases)} invalid configurations in {t_proc:.1f} s: {counts}")
-    for kind in ("traceback", "hang", "accepted"):
+    for kind in ("traceback", "hang", "accepted", "leniency"):
         for label, msg in report[kind]:
             print(f"  {kind}: {label}" + (f"\n    {msg.strip()}" if msg else ""))
     # the snakemake sample: every traceback/accepted case first, then spread over the rest
-    flagged = {label for k in report for label, _ in report[k]}
+    flagged = {label for k in ("traceback", "hang", "accepted") for label, _ in report[k]}
     pick = [c for c in cases if c[0] in flagged][: args.snakemake // 3]
     rest = [c for c in cases if c[0] not in flagged]
     step = max(1, len(rest) // max(1, args.snakemake - len(pick)))
     pick += rest[::step][: max(0, args.snakemake - len(pick))]
     t1 = time.perf_counter()
-    s_counts = {"refused": 0, "traceback": 0, "hang": 0, "accepted": 0}
-    for label, cfg, text in pick:
+    s_counts = {"refused": 0, "traceback": 0, "hang": 0, "leniency": 0, "accepted": 0}
+    for label, cfg, text, note in pick:
         kind, msg = snakemake_dry_run(cfg, text)
+        if kind == "accepted" and note:
+            kind, msg = "leniency", ""
         s_counts[kind] += 1
         print(f"  snakemake -n: {kind}: {label}" + (f": {msg.splitlines()[-1]}" if msg else ""))
     print(f"snakemake -n: {len(pick)} cases in {time.perf_counter() - t1:.1f} s: {s_counts}")

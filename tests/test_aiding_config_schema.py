@@ -112,7 +112,7 @@ def test_every_aiding_and_sky_number_has_a_range_with_its_reason(key, node):
     [
         (
             {"aiding": {"links": {"relay": {"range_m": -1}}}},
-            "config.aiding.links.relay.range_m: must be a number in [0, inf]",
+            "config.aiding.links.relay.range_m: must be a number in [0, 1e9]",
         ),
         (
             {"aiding": {"relay": {"satellites": 65}}},

@@ -137,6 +137,43 @@ ENGINE_RULES = [
         _scenario(sky=True, epoch="2049-12-31T23:45:00Z"),
         "config.scenarios.s.epoch: must lie in",
     ),
+    (
+        "terrain.checksums.read: a track's drape.sha256sums file, opened by the job's DEM reader",
+        _with(tracks={"trav": {**_TRAVERSE, "drape": {"sha256sums": "no/such/SHA256SUMS"}}})
+        | {"scenarios": {"s": {**BASE["scenarios"]["s"], "tracks": ["trav"]}}},
+        "config.tracks.trav.drape.sha256sums: must be an existing SHA256SUMS file, got 'no/such/SHA256SUMS'",
+    ),
+    (
+        "terrain.checksums.read: a scenario's drape.sha256sums file",
+        _scenario(tracks=["trav"], drape={"sha256sums": "no/such/SHA256SUMS"})
+        | {"tracks": {"trav": _TRAVERSE}},
+        "config.scenarios.s.drape.sha256sums: must be an existing SHA256SUMS file",
+    ),
+    (
+        "terrain.checksums.read: sky.terrain's sha256sums file, opened by the sky job",
+        _with(sky={"terrain": {"dem": "south-pole", "sha256sums": "no/such/SHA256SUMS"}}),
+        "config.sky.terrain.sha256sums: must be an existing SHA256SUMS file",
+    ),
+    (
+        "study.terrain_config.dem_stack: sky.terrain's DEM files, read by the sky job",
+        _with(sky={"terrain": {"dem": ["no/such.lbl"]}}),
+        "config.sky.terrain.dem[0]: must be an existing DEM file",
+    ),
+    (
+        "study.aiding_config.case_faults: a fault of the aiding defaults on a source they do not have",
+        _with(
+            aiding={
+                "faults": [{"kind": "outlier", "target": "relay9", "rate": 0.01, "size": 20.0}],
+                "cases": {"c": {**BASE["aiding"]["cases"]["c"], "faults": []}},  # inherited by no case
+            }
+        ),
+        "config.aiding.faults[0].target: must be one of the case's sources (dsn, relay1,",
+    ),
+    (
+        "study.run.batch: a stored step longer than the run stores no last sample",
+        _scenario(archive={"store_every_s": 3600}),  # the run is 1,800 s
+        "config.scenarios.s.archive.store_every_s: must divide the run length (1800 s)",
+    ),
     # mirrored at planning already (kept listed)
     (
         "aiding.filter.schedule.schedule: a radio link interval a multiple of the IMU step",
@@ -228,8 +265,23 @@ def test_a_value_that_passes_planning_passes_the_engine():
 
 
 @pytest.mark.slow
-def test_snakemake_refuses_a_bad_sun_interval_before_any_job(tmp_path):
-    cfg = _case(architectures=["imu", "imu+sun"], rover={"sun_interval_s": 2.5})
+@pytest.mark.parametrize(
+    "cfg, line",
+    [
+        (
+            _case(architectures=["imu", "imu+sun"], rover={"sun_interval_s": 2.5}),
+            "config.aiding.cases.c.rover.sun_interval_s: must be a multiple of the IMU step 1 s, got 2.5",
+        ),
+        (
+            _with(tracks={"trav": {**_TRAVERSE, "drape": {"sha256sums": "no/such/SHA256SUMS"}}})
+            | {"scenarios": {"s": {**BASE["scenarios"]["s"], "tracks": ["trav"]}}},
+            "config.tracks.trav.drape.sha256sums: must be an existing SHA256SUMS file, "
+            "got 'no/such/SHA256SUMS'",
+        ),
+    ],
+    ids=["sun interval", "drape sha256sums"],
+)
+def test_snakemake_refuses_a_bad_value_before_any_job(tmp_path, cfg, line):
     (tmp_path / "workflow").symlink_to(ROOT / "workflow")
     (tmp_path / "Snakefile").symlink_to(ROOT / "Snakefile")
     (tmp_path / "config").mkdir()
@@ -246,9 +298,7 @@ def test_snakemake_refuses_a_bad_sun_interval_before_any_job(tmp_path):
     )
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert proc.returncode == 1, proc.stderr[-2000:]
-    assert lines == [
-        "config.aiding.cases.c.rover.sun_interval_s: must be a multiple of the IMU step 1 s, got 2.5"
-    ], proc.stderr[-2000:]
+    assert lines == [line], proc.stderr[-2000:]
     assert not (tmp_path / "results").exists()
 
 

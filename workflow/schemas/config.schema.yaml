@@ -564,24 +564,30 @@ $defs:
     properties:
       range_m:
         description: >-
-          a number in [0, inf] (1-sigma white range noise in m) -- a noise sigma cannot
-          be negative; 0 is a perfect measurement
+          a number in [0, 1e9] (1-sigma white range noise in m) -- a noise sigma cannot
+          be negative; 0 is a perfect measurement; at most 1e9 m: farther than the Earth (4.06e8 m
+          at lunar apogee), longer than any range of the study
         type: number
         minimum: 0
+        maximum: 1.0e+9
       range_rate_mm_s:
         description: >-
-          a number in [0, inf] (1-sigma white range-rate noise in mm/s; 0 drops the
-          range rate) -- a noise sigma cannot be negative
+          a number in [0, 2.99792458e11] (1-sigma white range-rate noise in mm/s; 0 drops the
+          range rate) -- a noise sigma cannot be negative; at most c: no range rate is faster
+          than light
         type: number
         minimum: 0
+        maximum: 2.99792458e+11
         x-unit: mm/s
       bias_m:
         description: >-
-          a number in [0, inf] (1-sigma source-side range error in m per source: station
+          a number in [0, 1e9] (1-sigma source-side range error in m per source: station
           bias, signal-in-space error, survey error; for message-age its 1-sigma just after
-          an upload) -- a sigma cannot be negative
+          an upload) -- a sigma cannot be negative; at most 1e9 m: farther than the Earth (4.06e8 m
+          at lunar apogee), longer than any range of the study
         type: number
         minimum: 0
+        maximum: 1.0e+9
       bias_model:
         description: >-
           one of constant, gauss-markov, message-age, pass (how the source-side error
@@ -591,29 +597,38 @@ $defs:
         enum: [constant, gauss-markov, message-age, pass]
       bias_tau_s:
         description: >-
-          a number in (0, inf] (correlation time in s of the gauss-markov error) -- a time
-          constant is positive
+          a number in (0, 10000000] (correlation time in s of the gauss-markov error) -- a time
+          constant is positive; at most ~4 months, as the IMU's (longer is a random constant:
+          use bias_model constant)
         type: number
         exclusiveMinimum: 0
+        maximum: 10000000
       bias_growth_m_sqrt_h:
         description: >-
-          a number in [0, inf] (message-age growth in m per sqrt(hour): sigma(age)^2 =
-          bias_m^2 + growth^2 age) -- a random-walk intensity cannot be negative
+          a number in [0, 3.7e7] (message-age growth in m per sqrt(hour): sigma(age)^2 =
+          bias_m^2 + growth^2 age) -- a random-walk intensity cannot be negative; at most 3.7e7
+          m/sqrt(h): 1e9 m (farther than the Earth) after the longest run, 720 h
         type: number
         minimum: 0
+        maximum: 3.7e+7
         x-unit: m/sqrt(h)
       upload_interval_h:
         description: >-
-          a number in (0, inf] (hours between navigation-message uploads of one satellite;
-          the satellites of a constellation are uploaded in turn) -- an interval is positive
+          a number in (0, 720] (hours between navigation-message uploads of one satellite;
+          the satellites of a constellation are uploaded in turn) -- an interval is positive; at
+          most the longest run, duration_h's 720 h
         type: number
         exclusiveMinimum: 0
+        maximum: 720
       sat_clock_m:
         description: >-
-          a number in [0, inf] (1-sigma satellite clock / time-synchronisation error in m;
-          0 when the signal-in-space figure already holds it) -- a sigma cannot be negative
+          a number in [0, 1e9] (1-sigma satellite clock / time-synchronisation error in m;
+          0 when the signal-in-space figure already holds it) -- a sigma cannot be negative; at most
+          1e9 m: farther than the Earth (4.06e8 m at lunar apogee), longer than any range of the
+          study
         type: number
         minimum: 0
+        maximum: 1.0e+9
       sat_clock_model:
         description: >-
           one of constant, gauss-markov, message-age, pass (as bias_model, for the satellite
@@ -621,23 +636,29 @@ $defs:
         enum: [constant, gauss-markov, message-age, pass]
       sat_clock_tau_s:
         description: >-
-          a number in (0, inf] (correlation time in s of a gauss-markov satellite clock
-          error) -- a time constant is positive
+          a number in (0, 10000000] (correlation time in s of a gauss-markov satellite clock
+          error) -- a time constant is positive; at most ~4 months, as the IMU's (longer is a
+          random constant: use sat_clock_model constant)
         type: number
         exclusiveMinimum: 0
+        maximum: 10000000
       sat_clock_growth_m_sqrt_h:
         description: >-
-          a number in [0, inf] (message-age growth of the satellite clock error in m per
-          sqrt(hour)) -- a random-walk intensity cannot be negative
+          a number in [0, 3.7e7] (message-age growth of the satellite clock error in m per
+          sqrt(hour)) -- a random-walk intensity cannot be negative; at most 3.7e7 m/sqrt(h): 1e9 m
+          (farther than the Earth) after the longest run, 720 h
         type: number
         minimum: 0
+        maximum: 3.7e+7
         x-unit: m/sqrt(h)
       interval_s:
         description: >-
-          a number in (0, inf] (seconds between measurements; a multiple of the IMU step)
-          -- the filter updates on the IMU grid
+          a number in (0, 2592000] (seconds between measurements; a multiple of the IMU step)
+          -- the filter updates on the IMU grid; at most the longest run, duration_h's 720 h
+          (2,592,000 s)
         type: number
         exclusiveMinimum: 0
+        maximum: 2592000
       elevation_mask_deg:
         description: >-
           a number in [-90, 90] (rover-side elevation mask in degrees; -90 no mask) --
@@ -647,10 +668,12 @@ $defs:
         maximum: 90
       min_range_m:
         description: >-
-          a number in [0, inf] (no measurement closer than this, in m) -- near a mast the
-          range is too nonlinear for the linearised filter
+          a number in [0, 1e9] (no measurement closer than this, in m) -- near a mast the
+          range is too nonlinear for the linearised filter; at most 1e9 m: farther than the Earth
+          (4.06e8 m at lunar apogee), longer than any range of the study
         type: number
         minimum: 0
+        maximum: 1.0e+9
   aiding_keys:
     geometry:
       description: >-
@@ -715,10 +738,12 @@ $defs:
           default: 1.5
         sun_interval_s:
           description: >-
-            a number in (0, inf] (seconds between Sun headings; a multiple of the IMU step) --
-            10 min, a Sun-sensor look per leg of driving (U)
+            a number in (0, 2592000] (seconds between Sun headings; a multiple of the IMU step) --
+            10 min, a Sun-sensor look per leg of driving (U); at most the longest run, duration_h's
+            720 h (2,592,000 s)
           type: number
           exclusiveMinimum: 0
+          maximum: 2592000
           default: 600
         sun_mask_deg:
           description: a number in [-90, 90] (the Sun's elevation below which no heading) -- an elevation
@@ -804,11 +829,12 @@ $defs:
           x-unit: m
         dem_interval_s:
           description: >-
-            a number in (0, inf] (seconds between DEM heights; a multiple of the IMU step) --
+            a number in (0, 2592000] (seconds between DEM heights; a multiple of the IMU step) --
             60 s, about half a 40-m cell at the traverse's 0.35 m/s (U: a DEM error is
-            correlated over a cell)
+            correlated over a cell); at most the longest run, duration_h's 720 h (2,592,000 s)
           type: number
           exclusiveMinimum: 0
+          maximum: 2592000
           default: 60.0
           x-unit: s
     gate:
@@ -859,10 +885,12 @@ $defs:
       default: false
     output_interval_s:
       description: >-
-        a number in (0, inf] (seconds between stored covariances; a multiple of the IMU
-        step) -- the filter runs on the IMU grid
+        a number in (0, 2592000] (seconds between stored covariances; a multiple of the IMU
+        step) -- the filter runs on the IMU grid; at most the longest run, duration_h's 720 h
+        (2,592,000 s)
       type: number
       exclusiveMinimum: 0
+      maximum: 2592000
       default: 60.0
     initial:
       description: >-
@@ -890,17 +918,21 @@ $defs:
       x-unit: s
     initial_position_sigma_m:
       description: >-
-        a number in [0, inf] (1-sigma initial position error in m; 0: the paper's known
-        start) -- a sigma cannot be negative
+        a number in [0, 1737400] (1-sigma initial position error in m; 0: the paper's known
+        start) -- a sigma cannot be negative; at most the Moon's radius (1,737.4 km): a wider prior
+        puts the rover off the Moon
       type: number
       minimum: 0
+      maximum: 1737400
       default: 0.0
     initial_velocity_sigma_m_s:
       description: >-
-        a number in [0, inf] (1-sigma initial velocity error in m/s, horizontal in surface
-        mode; 0: the paper's known start) -- a sigma cannot be negative
+        a number in [0, 2400] (1-sigma initial velocity error in m/s, horizontal in surface
+        mode; 0: the paper's known start) -- a sigma cannot be negative; at most 2,400 m/s, above
+        the Moon's escape speed (2.38 km/s): faster, no rover stays on the Moon
       type: number
       minimum: 0
+      maximum: 2400
       default: 0.0
     initial_attitude_sigma_deg:
       description: >-
@@ -920,10 +952,12 @@ $defs:
       default: 0.0
     converge_threshold_m:
       description: >-
-        a number in (0, inf] (horizontal 3-sigma in m that counts as converged) -- a zero
-        threshold is never reached
+        a number in (0, 1.1e7] (horizontal 3-sigma in m that counts as converged) -- a zero
+        threshold is never reached; at most 1.1e7 m, the Moon's circumference (1.09e7 m): a larger
+        3-sigma is met by any position on it
       type: number
       exclusiveMinimum: 0
+      maximum: 1.1e+7
       default: 10.0
     links:
       description: a mapping with keys dsn, relay, beacon (the radiometric links)
@@ -968,33 +1002,43 @@ $defs:
       properties:
         h0:
           description: >-
-            a number in [0, inf] (white frequency noise Allan coefficient) -- OCXO class
-            8e-20 (Brown & Hwang); a variance cannot be negative
+            a number in [0, 2] (white frequency noise Allan coefficient) -- OCXO class
+            8e-20 (Brown & Hwang); a variance cannot be negative; at most 2 s: white frequency noise
+            of Allan deviation sqrt(h0 / 2tau) = 1 at tau = 1 s, a 100 % fractional frequency error,
+            is no clock
           type: number
           minimum: 0
+          maximum: 2
           default: 8.0e-20
           x-unit: s
         h_minus2:
           description: >-
-            a number in [0, inf] (random-walk frequency noise Allan coefficient) -- OCXO
-            class 4e-23 (Brown & Hwang); a variance cannot be negative
+            a number in [0, 0.15] (random-walk frequency noise Allan coefficient) -- OCXO
+            class 4e-23 (Brown & Hwang); a variance cannot be negative; at most 0.15 /s: random-walk
+            frequency noise of Allan deviation sqrt(2 pi^2 h_-2 tau / 3) = 1 at tau = 1 s (h_-2 = 3
+            / 2 pi^2 = 0.152), a 100 % fractional frequency error, is no clock
           type: number
           minimum: 0
+          maximum: 0.15
           default: 4.0e-23
           x-unit: 1/s
         bias_m:
           description: >-
-            a number in [0, inf] (1-sigma initial clock bias times c, in m) -- 1 us; a
-            sigma cannot be negative
+            a number in [0, 1e9] (1-sigma initial clock bias times c, in m) -- 1 us; a
+            sigma cannot be negative; at most 1e9 m: farther than the Earth (4.06e8 m at lunar
+            apogee), longer than any range of the study
           type: number
           minimum: 0
+          maximum: 1.0e+9
           default: 300.0
         drift_m_s:
           description: >-
-            a number in [0, inf] (1-sigma initial clock drift times c, in m/s) -- 1e-8
-            fractional frequency; a sigma cannot be negative
+            a number in [0, 2.99792458e8] (1-sigma initial clock drift times c, in m/s) -- 1e-8
+            fractional frequency; a sigma cannot be negative; at most c: a fractional frequency
+            error of 1
           type: number
           minimum: 0
+          maximum: 2.99792458e+8
           default: 3.0
           x-unit: m/s
     relay:
@@ -1176,15 +1220,20 @@ $defs:
           gyro_z, accel_x, accel_y, accel_z (the instrument and its body axis)
         type: string
       start_s:
-        description: a number in [0, inf] (start of the fault's window on the run's clock, s)
+        description: >-
+          a number in [0, 2592000] (start of the fault's window on the run's clock, s) -- at most
+          the longest run, duration_h's 720 h (2,592,000 s)
         type: number
         minimum: 0
+        maximum: 2592000
         default: 0.0
       end_s:
         description: >-
-          a number in (0, inf] or null (end of the window, s; null, the end of the run)
+          a number in (0, 2592000] or null (end of the window, s; null, the end of the run) -- at
+          most the longest run, duration_h's 720 h (2,592,000 s)
         type: [number, "null"]
         exclusiveMinimum: 0
+        maximum: 2592000
         default: null
       rate:
         description: >-

@@ -220,7 +220,7 @@ def resolve_storage(mapping, where, rate_hz=None, duration_s=None):
             )
         if duration_s is not None:
             n = duration_s * rate_hz / round(k)
-            if abs(n - round(n)) > 1e-9 * max(1.0, n):
+            if abs(n - round(n)) > 1e-9 * max(1.0, n) or round(n) < 1:  # at most the run
                 fail(
                     f"{where}.store_every_s",
                     f"must divide the run length ({duration_s:g} s) so that the "
@@ -257,7 +257,7 @@ def _divides(every, rate_hz, duration_s):
     if duration_s is None:
         return True
     n = duration_s * rate_hz / round(k)
-    return abs(n - round(n)) <= 1e-9 * max(1.0, n)
+    return abs(n - round(n)) <= 1e-9 * max(1.0, n) and round(n) >= 1
 
 
 def store_stride(storage, rate_hz):

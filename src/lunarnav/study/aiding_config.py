@@ -518,6 +518,7 @@ def resolve_cases(config):
         fail("config.aiding", f"must be a mapping, got {block!r}")
     top = _renamed_keys({k: v for k, v in block.items() if k != "cases"}, "config.aiding")
     base = _merge(DEFAULTS, top, "config.aiding")
+    _check_faults(base, "config.aiding")  # the defaults' faults, also those no case inherits
     cases = block.get("cases") or {}
     out = {}
     for name, entry in cases.items():

@@ -634,8 +634,14 @@ def catalogue_markdown(path=None):
     d = schema["$defs"]
     head = "| key | unit | default | allowed | meaning; why this range |\n|---|---|---|---|---|"
 
+    lenient = []
+
     def table(title, props, prefix=""):
         rows = [_row(schema, f"{prefix}{k}", v) for k, v in props.items()]
+        for k, v in props.items():
+            note = _resolve_ref(schema, v).get("x-leniency")
+            if note:
+                lenient.append(f"- `{prefix}{k}`: {' '.join(str(note).split())}")
         return [f"## {title}", "", head, *rows, ""]
 
     top = {k: v for k, v in schema["properties"].items() if k != "limits"}
@@ -706,6 +712,16 @@ def catalogue_markdown(path=None):
             {k: v for k, v in d["aiding_case"]["properties"].items() if k not in d["aiding_keys"]},
             "aiding.cases.NAME.",
         ),
+    ]
+    lines += [
+        "## Documented leniencies",
+        "",
+        "Keys whose range stays open above (`inf`) on purpose: a huge value is a valid model, not",
+        "a mistake (each key's `x-leniency` note in the schema; `benchmarks/hostile_probe.py`",
+        "counts an accepted huge value as a leniency only on these keys). Every other number has",
+        "a finite physical bound in the table above.",
+        "",
+        *(lenient or ["None today: every number of the schema has a finite bound."]),
     ]
     return "\n".join(lines).rstrip() + "\n"
 

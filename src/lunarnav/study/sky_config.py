@@ -40,6 +40,7 @@ the global one) is t = 0. Every bad value raises a one-line ``ValueError`` namin
 from __future__ import annotations
 
 from collections.abc import Mapping
+from pathlib import Path
 
 from lunarnav.core import tracks as _tracks
 from lunarnav.core.constants import DEG, KM
@@ -290,9 +291,10 @@ def scenario_sky(sky_cfg, config, name):
     return out
 
 
-def check_terrain(block, where):
+def check_terrain(block, where, base=None):
     """One-line ``ValueError`` unless ``block`` is ``none`` or a terrain mapping (keys, disc,
-    numbers in range; the DEM itself is read and checked by the job, :func:`terrain_option`)."""
+    numbers in range, the DEM files and the SHA256SUMS file existing, relative paths against
+    ``base``; the DEM itself is read and checked by the job, :func:`terrain_option`)."""
     if block in ("none", None):
         return
     if not isinstance(block, Mapping):
@@ -305,12 +307,20 @@ def check_terrain(block, where):
         must(f"{where}.disc", "centre or limb", opt["disc"])
     for key in ("antenna_height_m", "mask_spacing_m"):
         _config.check_number(opt[key], _TERRAIN_SCHEMA[key], f"{where}.{key}")
+    root = Path(base or ".")
+    if isinstance(opt["dem"], list):
+        for k, name in enumerate(opt["dem"]):
+            if isinstance(name, str) and name and not (root / name).is_file():
+                must(f"{where}.dem[{k}]", "an existing DEM file (.lbl, .nc, .tif or .tiff)", name)
+    sums = opt.get("sha256sums")
+    if isinstance(sums, str) and sums and not (root / sums).is_file():
+        must(f"{where}.sha256sums", "an existing SHA256SUMS file", sums)
 
 
 def terrain_option(block, where, base=None):
     """The :class:`~lunarnav.sky.terrain_masks.TerrainOption` of a terrain block, or None for
     ``none``; ``where`` names the key in messages (:func:`sky_terrain`, :func:`check_terrain`)."""
-    check_terrain(block, where)
+    check_terrain(block, where, base)
     if block == "none" or block is None:
         return None
     opt = {**TERRAIN_DEFAULTS, **block}

@@ -171,7 +171,8 @@ class DrapeOption:
 
 
 def drape_option(block, where):
-    """The :class:`DrapeOption` of a ``drape:`` mapping (checked; files must exist), or None for None.
+    """The :class:`DrapeOption` of a ``drape:`` mapping (checked; the DEM files and the SHA256SUMS
+    file must exist), or None for None.
 
     ``where`` is the block's key, e.g. ``config.tracks.ridge.drape``.
     """
@@ -195,6 +196,8 @@ def drape_option(block, where):
     sums = block.get("sha256sums")
     if sums is not None and not (isinstance(sums, str) and sums):
         must(f"{where}.sha256sums", "a SHA256SUMS file path", sums)
+    if sums is not None and not Path(sums).is_file():  # read by the job's DEM reader
+        must(f"{where}.sha256sums", "an existing SHA256SUMS file", sums)
     smoothing = block.get("smoothing_m")
     if smoothing is not None:
         smoothing = _config.check_number(smoothing, _DRAPE_SCHEMA["smoothing_m"], f"{where}.smoothing_m")
