@@ -129,3 +129,25 @@ def test_a_large_bias_jump_no_longer_locks_the_gated_filter_out():
     # no source excluded: rows are accepted to the end
     last = cov.schedule.step >= cov.schedule.step.max() - 600
     assert (gated.gate_accepted.sum(0) > 0).all() and last.any()
+
+
+def test_lockout_rows_are_the_runs_that_make_the_recovery_act():
+    # n = 3: the recovery acts at the 3rd consecutive rejection, re-admitting that row, so a
+    # lock-out is a run of 2 rejected rows; a dropout (0) inside a run neither extends nor
+    # breaks it; a single rejection is the gate's own
+    a, r = G.ACCEPTED, G.REJECTED
+    n = 3
+    row = [a, r, a, r, r, a, a, r, 0, r, a, r, a, a]
+    mask = G.lockout_rows(np.array([row, row[::-1]]), n)
+    want = np.zeros(len(row), bool)
+    want[[3, 4, 7, 9]] = True
+    np.testing.assert_array_equal(mask[0], want)
+    np.testing.assert_array_equal(mask[1], want[::-1])  # one history per leading index
+    # the book's own sequence: n - 1 rejections, then the re-admitted row
+    book = G.recovery_book(1)
+    acts = [G.after_test(0, True, book, n, 0) for _ in range(n)]
+    status = np.array([r if act == 1 else a for act in acts])
+    assert G.lockout_rows(status, n).sum() == n - 1
+    # an excluded group's run goes on; no recovery: no lock-out
+    assert G.lockout_rows(np.full(50, r), n).all()
+    assert not G.lockout_rows(np.array(row), 0).any()

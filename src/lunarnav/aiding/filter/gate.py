@@ -108,8 +108,30 @@ ungated 0 %, 57.6 km. Validation at ``10 n`` passes was out of reach of the test
 (60 rows every 10 s before their step: never validated, so re-admitted again and again); at
 ``REVALIDATE n = 2 n`` they are. The fault-tolerance table of that case (100 histories,
 ``REVALIDATE = 2``): ``docs/aiding.md``; its beacon outliers at 1 % of the rows are rejected at
-2.23 % against the ``0.01 + 0.99 p_false = 1.99 %`` of the chi-square threshold, the excess the
-``n`` rows each locked-out history rejects before its re-admission.
+2.23 % against the ``0.01 + 0.99 p_false = 1.99 %`` of the chi-square threshold.
+
+Where that excess comes from, row by row (measured 2026-12-25, the same 100 histories, every
+beacon row's status; :func:`lockout_rows` splits the rejections, ``benchmarks/gate_split.py``):
+of the 190,000 rows 1,872 carry an outlier and 1,870 of them are rejected; 342 rejected rows
+(0.18 %) are lock-out rows, in runs of exactly ``n - 1 = 9`` (the recovery re-admits the 10th),
+38 runs in 36 histories, 35 of them starting at the second row (t = 1 s), the last at 68 s.
+Without the lock-out rows the rate is 3,901 / 189,658 = 2.057 %, inside the 99.73 % binomial
+band of 1.99 % (1.894-2.087 %); from 60 s on it is 2.066 % (band 1.893-2.089 %), from 600 s
+2.063 %. Fault-free, the same histories reject 1.25 % (37 of 100 at the second row), 1.077 %
+without the lock-out rows against ``p_false`` 1 % (band 0.932-1.069 %: ``S`` about 2 % small,
+the case's early inconsistency, 1.081 % from 600 s, band 0.918-1.084 %). The second-row
+lock-out is the curvature term above: with the beacon's first row taken on a prior of
+``s0 = 100`` m across its line of sight and the far relays then fixing that direction, the
+second row's ``nu^2 / S`` exceeds the threshold when ``|e_perp|^2 / (2 rho) > sqrt(thr 2
+sigma^2)``, i.e. ``|e_perp| > 85.4`` m, probability ``2 Q(0.854) = 39.3 %`` (a 2-D toy of
+200,000 draws: 41.0 %; measured 37 %). The iterated update (``iterations``) does not touch
+it: it relinearises only the odometer's rows, and even on a range row a Gauss-Newton
+iteration cannot, since the first row does not observe ``e_perp`` (toy: 41.0 % with 3
+iterations). What would is the second-order filter's range row (Gelb, *Applied Optimal
+Estimation*, 1974, sec. 6.1; Jazwinski 1970): the range's Hessian ``(I - u u^T) / rho``
+adds ``1/2 tr(H_xx P H_xx P) = s0^4 / (2 rho^2)`` (50 m^2 here) to ``R`` in ``S`` and the
+update, and ``1/2 tr(H_xx P)`` to the predicted range (toy: 3.1 % of second rows rejected);
+a change of the extended filter's kernel, not made here.
 """
 
 import numpy as np
@@ -130,6 +152,7 @@ __all__ = [
     "recovery_book",
     "expected_rejections",
     "innovation_variance",
+    "lockout_rows",
     "rejects",
     "row_thresholds",
     "threshold",
@@ -187,6 +210,38 @@ def expected_rejections(sched, p_false):
     for code in np.unique(sched.mtype[sched.usable]):
         n = int(np.count_nonzero(sched.usable & (sched.mtype == code)))
         out[names[int(code)]] = (n, float(p_false) * n)
+    return out
+
+
+def lockout_rows(status, n):
+    """Which rejected rows of one recovery group were rejected in a lock-out: bool, shape of ``status``.
+
+    ``status`` (..., m): the group's row statuses (:data:`ACCEPTED`, :data:`REJECTED`, 0 not
+    processed) in time order, one history per leading index; ``n`` its ``recover_after``. At
+    a group's ``n``-th consecutive rejection the recovery acts (:func:`after_test`): it
+    re-admits that row, so a lock-out it ends is a run of ``n - 1`` rejected rows, or excludes
+    the group, whose run then goes on. A lock-out row is a rejected row of a run of at least
+    ``max(n - 1, 1)`` consecutive rejections of the group's processed rows (unprocessed
+    rows, e.g. dropouts, neither extend nor break a run, as in :func:`after_test`); the others
+    are the gate's own rejections, a fault's or a false alarm's. On rows whose ``nu^2 / S``
+    is ``chi2(1)`` a chance run of ``n - 1`` has probability about ``q^(n - 1)`` per row
+    (``q`` the rejection probability: 5e-16 for 1 % outliers at ``p_false = 0.01`` and
+    ``n = 10``), so the split tells the chi-square test's rate apart from the rows the
+    lock-outs cost. ``n`` 0 (no recovery): no row.
+    """
+    status = np.asarray(status)
+    out = np.zeros(status.shape, bool)
+    if n <= 0:
+        return out
+    least = max(int(n) - 1, 1)
+    flat, res = status.reshape(-1, status.shape[-1]), out.reshape(-1, status.shape[-1])
+    for h in range(flat.shape[0]):
+        done = np.flatnonzero(flat[h] != 0)
+        rej = flat[h, done] == REJECTED
+        edges = np.flatnonzero(np.diff(np.r_[0, rej.astype(np.int8), 0]))
+        for a, b in zip(edges[::2], edges[1::2]):  # runs [a, b) of rejections
+            if b - a >= least:
+                res[h, done[a:b]] = True
     return out
 
 
