@@ -35,7 +35,7 @@ def _config(**case):
         ),
         (
             {"links": {"relay": {"range_m": -1}}},
-            "config.aiding.cases.c.links.relay.range_m: must be a number in [0, 1e9]",
+            "config.aiding.cases.c.links.relay.range_m: must be a number in [0, 1e+09]",
         ),
         (
             {"relay": {"satellites": 2.5}},
