@@ -52,6 +52,21 @@ tracks:
   # stations lasted tens of minutes to an hour), 30-s ramps, 60-s ramps and turn at the far
   # end (U), 5 moves of 3.85-4.1 km, 5.4 h within the 8-h charge (C).
   ltv-sortie: {preset: straight, center_lat_deg: -89.4632, center_lon_deg: -137.49, radius_deg: 0.16488943108404028, azimuth_deg: 90, duration_h: 5.4, speed_profile: trapezoid, ramp_time_s: 237.0731707317073, turn_duration_s: 237.0731707317073, stops: {at_s: [999.0, 5613.0, 10227.0, 14841.0], for_s: 3600, ramp_s: 30}}
+  # viper-multiday -- viper-like's shift driven on three Earth days (issue 29 item 3; docs/aiding.md,
+  # multi-day traverse): 0.2 m/s in ~100-m legs with a 280-s stop every 800 s (as viper-like:
+  # VIPER's planned <= 0.2 m/s, NASA-sourced press, V secondary; a stop about every 110 m, Kilic
+  # et al., V; the 280 s U), one 6-h driving shift a day and parked between the shifts for
+  # 18 h 5 min (overnight and the ground's planning and communications passes, U: VIPER was
+  # to drive with the ground in the loop, ~20 km in ~100 days, V secondary; ground-in-the-loop
+  # localisation limits driving to "a few hundred metres" a day, ShadowNav, arXiv 2301.04630,
+  # V: 2.7 km a day is the upper end), the IMU running through. Each park replaces the stop
+  # slot at the shift's end and the periodic stops inside it (stops: parks_s), so the next
+  # shift drives the same cadence; 78 stops, 2 parks, 3 shifts, 54 h (the third shift's end:
+  # the track ends moving, not parked). One open leg of 8,156 m (2,719 m a day) from Mons
+  # Mouton's viper-like start; the real-time ramp at both ends of the traverse 20 s
+  # (ramp_time_s = 20 s x 194400 / 40800 s of motion time), so every move drives 0.2 m/s:
+  # 8156 m / (40800 s - 20 s) (C). radius_deg = 8156 m / (2 R_MOON).
+  viper-multiday: {preset: leg, center_lat_deg: -85.4, center_lon_deg: 31.0, radius_deg: 0.13448381999214326, duration_h: 54, speed_profile: trapezoid, ramp_time_s: 95.29411764705883, stops: {every_s: 800, for_s: 280, ramp_s: 20, parks_s: [[21600, 65080], [108000, 65080]]}}
   # lrv-traverse -- the Apollo LRV mission is the lrv-apollo16 anchor above (one home:
   # lunarnav.study.rover_anchors; its case below), not a second copy.
   # The polar traverse on terrain (issue 27 item 4; lunarnav.terrain.drape.TRAVERSE, docs/physics.md,
@@ -107,6 +122,16 @@ scenarios:
     histories_per_job: 2
     epoch: "2026-01-28T10:00:00Z"
     imu: hg1700
+  # viper-multiday: viper-like's IMU and epoch (the Sun 4.9-5.0 deg up at the start, C, DE421),
+  # its scorecard only (no IMU Monte Carlo products).
+  viper-multiday:
+    tracks: [viper-multiday]
+    duration_h: 54
+    histories: 2
+    histories_per_job: 2
+    epoch: "2026-01-28T10:00:00Z"
+    imu: paper-best-case
+    imu_study: false
   # The south pole a fortnight before the Earth-up run (the Earth below the horizon) and the
   # far side (no Earth ever), with their aiding cases below.
   south-pole-earth-down:     # the same, a fortnight earlier: the Earth below the horizon
@@ -245,6 +270,13 @@ aiding:
       scenario: ltv-sortie
       geometry: sky
       architectures: [imu, imu+odometry+nhc, imu+odometry+nhc+zupt+zaru, imu+odometry+nhc+zupt+zaru+sun, imu+odometry+nhc+zupt+zaru+star, imu+vo+nhc+zupt+zaru+star]
+    # The multi-day traverse (track above): viper-like's odometer set and its best set, the
+    # covariance analysis over 54 h at 1 Hz (194,400 steps), an honest start (a star or Sun fix
+    # at rest, lunarnav.study.rover_start), ZUPT and ZARU at every stop and while parked.
+    viper-multiday:
+      scenario: viper-multiday
+      geometry: sky
+      architectures: [imu+odometry+nhc+zupt+zaru+sun, imu+odometry+nhc+zupt+zaru+star, imu+vo+nhc+zupt+zaru+star]
     # Their start is the anchors' (lunarnav.study.rover_anchors: the IMU's initial attitude),
     # so both say initial: known (a STIM300 cannot gyrocompass at 44 N: 76 deg).
     lrv-apollo16:

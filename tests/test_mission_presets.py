@@ -53,6 +53,9 @@ PRESETS = {
     "yutu2-like": ("leg", 1613.0 / 71.0, 1e-3, 200.0 / 3600.0, 2e-3, 4, None),
     # 15 km/h, 20 km out and back, 4 stations
     "ltv-sortie": ("straight", 20000.0, 1e-6, 15.0 / 3.6, 1e-6, 4, None),
+    # viper-like's 0.2 m/s on three Earth days: 8,156 m (our choice, 0.2 m/s x its motion
+    # time), 78 stops and 2 overnight parks
+    "viper-multiday": ("leg", 8156.0, 1e-6, 0.2, 1e-6, 80, None),
 }
 
 
@@ -133,3 +136,36 @@ def test_presets_resolve_as_rover_cases_with_honest_starts(cases):
     extras = check.check_study(_config())
     assert extras.aiding["viper-like"]["montecarlo"]["histories"] == 100
     assert extras.scenarios["viper-like"].histories == 100
+
+
+def test_multiday_traverse_drives_three_shifts_and_parks_between_them(cases):
+    """viper-multiday (config/extras.yaml): three 6-h driving shifts a day apart at viper-like's
+    cadence, parked for 18 h 5 min between them, each shift's distance the closed form of its
+    schedule: 0.2 m/s x (the shift's length - 26 stops x (280 s + 20 s) - half a 20-s ramp at
+    each end), every ramp losing half its time at the cruise speed."""
+    spec, sc, t, s, d = _drive(cases["viper-multiday"])
+    day, shift, stop, ramp, v = 86400.0, 6 * HOUR, 280.0, 20.0, 0.2
+    assert spec.duration == pytest.approx(2 * day + shift)  # 54 h: the third shift's end
+    assert t.size - 1 == 194_400  # the 1-Hz covariance analysis' steps
+    parks = [(a, b) for a, b in spec.rest_windows if b - a > stop]
+    # each park from the end of a shift to the end of the first stop slot of the next day
+    assert parks == [(k * day + shift, (k + 1) * day + stop) for k in range(2)]
+    # the rover at rest over every park, the 18 h the IMU runs through
+    for a, b in parks:
+        inside = (t >= a) & (t <= b)
+        assert np.max(s[inside]) < 1e-12 and b - a == pytest.approx(18 * HOUR + stop)
+    # the shifts: [start, end] of driving, 26 short stops in each (viper-like's)
+    shifts = [(0.0, shift), (day + stop, day + shift), (2 * day + stop, 2 * day + shift)]
+    short = [(a, b) for a, b in spec.rest_windows if b - a == stop]
+    assert len(short) == 78
+    for a0, a1 in shifts:
+        n = sum(a0 < a < a1 for a, _ in short)
+        assert n == 26
+        # the shift's distance: drive time at cruise = length - n (stop + ramp) - ramp / 2 x 2
+        closed = v * ((a1 - a0) - n * (stop + ramp) - ramp)
+        driven = np.interp(a1, t, d) - np.interp(a0, t, d)
+        assert driven == pytest.approx(closed, rel=1e-6)
+        assert np.max(s[(t >= a0) & (t <= a1)]) == pytest.approx(v, rel=1e-6)
+    # 2,756 m on the first day (its first leg starts the traverse), 2,700 m on the others
+    assert np.interp(shift, t, d) == pytest.approx(2756.0, rel=1e-6)
+    assert d[-1] == pytest.approx(2756.0 + 2 * 2700.0, rel=1e-6)

@@ -1,5 +1,5 @@
-"""Drive-and-stop closed forms in the covariance analysis: the ZUPTs of a stop and the heading
-between Sun fixes.
+"""Drive-and-stop closed forms in the covariance analysis: the ZUPTs of a stop, the heading
+between Sun fixes and the position over a long park.
 
 * At a stop, N zero-velocity updates of variance ``R = zupt_sigma^2`` on a velocity error that
   is (nearly) a random constant give ``1 / sqrt(1 / P0 + N / R)`` per horizontal axis (the
@@ -87,3 +87,50 @@ def test_heading_between_sun_fixes_grows_as_the_gyro_free_drift():
             np.testing.assert_allclose(h[k + 1 : nxt] ** 2 - h[k] ** 2, arw**2 * dt, rtol=5e-3)
     # the fixes hold the heading: after an hour it is set by the last fix, not by the 0.5-deg prior
     assert h[-1] < 1.5 * DEG / math.cos(30.0 * DEG) / math.sqrt(len(fixes)) * 1.01
+
+
+def test_a_park_grows_the_position_no_faster_than_the_zupt_noise_allows():
+    """A long park (``stops: parks_s``, the nights of a multi-day traverse): ZUPT and ZARU while
+    parked. The position is not measured, only the velocity, so each 1-s ZUPT of variance ``R``
+    (and a velocity process noise ``q`` per step) can grow a horizontal position variance by at
+    most ``dt^2 (R + q)`` per step: with ``p' = p + dt v`` the variance after the update grows by
+    ``2 dt P_pv + dt^2 P_vv - (P_pv + dt P_vv)^2 / (P_vv + q + R)``, whose maximum over the
+    cross-covariance ``P_pv`` is ``dt^2 (R + q)`` (the random walk of a position integrated from
+    the ZUPT's own noise). Every other row (ZARU, the Moon's gravity gradient that couples the
+    position into the velocity) can only remove variance. The velocity stays below the ZUPT's
+    sigma throughout."""
+    model = imu.resolve_imu("paper-best-case")
+    park = 7200.0
+    spec = tracks.preset(
+        "leg",
+        center_lat=-85.4 * DEG,
+        center_lon=31.0 * DEG,
+        radius=300.0 / (2 * R_MOON),  # 300 m one way: 100 m before the park, 200 m after
+        duration=3 * 3600.0,
+        stop_ramp=20.0,
+        parks=((1200.0, park),),
+    )
+    tr = tracks.make_track(spec, tracks.time_grid(spec.duration, 1.0))
+    rs = dataclasses.replace(rover.RoverSensors(), sensors=("odometry", "nhc", "zupt", "zaru"))
+    c = cv.covariance(
+        tr, model, (), rover=rs, initial_velocity_sigma=0.02, initial_heading_sigma=1.5 * DEG, decimate_s=1.0
+    )
+    (a, b) = spec.rest_windows[0]
+    assert (a, b) == (1200.0, 1200.0 + park)
+    k = np.flatnonzero((tr.t >= a) & (tr.t <= b))
+    assert tr.speed[k].max() < 1e-12
+    hvar = np.sum(c.position_sigma[:, :2] ** 2, axis=1)  # east + north, 1-sigma^2
+    dt = 1.0
+    step_bound = 2 * dt**2 * (rs.zupt_sigma**2 + model.accel_vrw**2 * dt)  # two horizontal axes
+    growth = np.diff(hvar[k])
+    assert np.all(growth <= step_bound * (1 + 1e-3))
+    total = hvar[k[-1]] - hvar[k[0]]
+    assert total <= step_bound * (k.size - 1)
+    # ... and the park does grow it, close to the bound (2 R x 7200 s = 5.8 m^2; 87 % of it here):
+    # the ZUPT observes no position, only the Moon's gravity gradient (the Schuler period
+    # 2 pi sqrt(R / g) = 108 min) couples the position into the velocity it sees
+    assert total > 0.5 * step_bound * (k.size - 1)
+    # the velocity held below the ZUPT's sigma all along the park (at its start the stop's first
+    # samples, later a steady state of the tilt noise the gyro's ARW drives through lunar g)
+    vel = c.velocity_sigma[k, :2]
+    assert np.all(vel <= vel[0]) and np.all(vel < rs.zupt_sigma)

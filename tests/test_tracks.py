@@ -541,6 +541,23 @@ def test_periodic_stops_rest_and_same_path(full):
     assert 1.1 * jerk < 0.1 * V * math.pi / (2 * r)
 
 
+def test_parks_replace_the_periodic_stops_they_cover():
+    # a stop every 30 min for 5 min and a 2-h park from 1 h: the stops at 1.5, 2 and 2.5 h lie in
+    # it (with their ramps), the one at 3 h starts 60 s (two ramps) after the park ends -- made
+    spec = preset("circle", stop_every=1800.0, stop_length=300.0, stop_ramp=30.0, parks=((3600.0, 7140.0),))
+    periodic = [(k * 1800.0, k * 1800.0 + 300.0) for k in range(1, 12)]
+    kept = [w for w in periodic if w[0] not in (3600.0, 5400.0, 7200.0, 9000.0)]
+    assert spec.rest_windows == tuple(sorted([*kept, (3600.0, 10740.0)]))
+    tr = make_track(spec, time_grid(T6, 1.0))
+    k = (tr.t >= 3600.0) & (tr.t <= 10740.0)
+    assert np.all(tr.speed[k] == 0.0) and np.max(tr.speed[tr.t > 10800.0]) > 0.0
+    # the same lap in the same 6 h: c = D / (D - sum(window + ramp)) times faster while driving
+    lost = sum(b - a + 30.0 for a, b in spec.rest_windows)
+    L = 2 * math.pi * R_MOON * math.sin(RHO)
+    assert np.max(tr.speed) == pytest.approx(L / (T6 - lost), rel=1e-12)
+    assert np.sum(0.5 * (tr.speed[1:] + tr.speed[:-1])) == pytest.approx(L, rel=1e-6)
+
+
 def test_motion_clock_closed_form():
     spec = STOPPED["straight-stops"]
     t = time_grid(T6, 10.0)
@@ -573,6 +590,12 @@ def test_motion_clock_closed_form():
         (dict(stop_every=-1.0), r"^track\.stop_every"),
         (dict(stop_length=0.0), r"^track\.stop_length"),
         (dict(stop_ramp=0.0), r"^track\.stop_ramp"),
+        (dict(parks=((10.0, 600.0),)), r"^track\.parks: must be parks in"),
+        (dict(parks=((21000.0, 600.0),)), r"^track\.parks: must be parks in"),
+        (dict(parks=((1000.0, 0.0),)), r"^track\.parks: must be a list of"),
+        (dict(parks=((1000.0,),)), r"^track\.parks: must be a list of"),
+        (dict(parks="night"), r"^track\.parks: must be a list of"),
+        (dict(stop_times=(1000.0,), parks=((1320.0, 600.0),)), r"^track\.parks: must be parks at least"),
     ],
 )
 def test_bad_stops_name_the_field(changes, match):

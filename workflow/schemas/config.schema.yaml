@@ -1342,8 +1342,8 @@ $defs:
 
   track_stops:
     description: >-
-      a mapping with keys every_s, at_s, for_s, ramp_s (rest stops of the rover; the same
-      path in the same duration, faster in between: lunarnav.core.tracks.motion_clock)
+      a mapping with keys every_s, at_s, for_s, ramp_s, parks_s (rest stops of the rover; the
+      same path in the same duration, faster in between: lunarnav.core.tracks.motion_clock)
     type: object
     additionalProperties: false
     properties:
@@ -1376,6 +1376,18 @@ $defs:
         exclusiveMinimum: 0
         maximum: 3600
         default: 30.0
+      parks_s:
+        description: >-
+          a list of [start_s, for_s] pairs in s (parks of their own length: the rover parked
+          overnight or for a communications pass between the driving shifts of a multi-day
+          traverse, with the same ramps; a periodic stop that would overlap a park is not made)
+        type: array
+        items:
+          type: array
+          minItems: 2
+          maxItems: 2
+          items: {type: number, minimum: 0, maximum: 2592000}
+        default: []
 
   track_drape:
     description: >-

@@ -50,7 +50,10 @@ retracing the first. Then ``r_m = p(theta)``, ``v_m = p'(theta) thetadot``,
 gives the inertial position, velocity and acceleration.
 
 Stops. Any moving track may stop: rest windows ``[t_a, t_b]`` every ``stop_every``
-seconds and/or at explicit ``stop_times``, each entered and left over a raised-cosine
+seconds and/or at explicit ``stop_times`` (each ``stop_length`` long), and parks of their own
+length (``parks``: ``(start, length)`` pairs, e.g. a rover parked overnight between the
+driving shifts of a multi-day traverse; a periodic stop that would overlap a park is not
+made, the rover being parked already), each entered and left over a raised-cosine
 ramp of ``stop_ramp`` (finite jerk). The kinematics above are evaluated at the motion
 time ``u(t)`` of :func:`motion_clock` (``u = t`` without stops, so the paper's tracks are
 untouched, bit for bit): the rover drives the same path in the same duration, faster
@@ -239,6 +242,12 @@ class TrackSpec:
     stop_ramp : float [s]
         Duration of the raised-cosine slow-down before and start-up after each rest
         window, > 0. Default 30 s. See :func:`motion_clock`.
+    parks : tuple of (float, float) [s]
+        Rest windows of their own length, ``((start, length), ...)``: the rover parked for
+        ``length`` from ``start`` (overnight, a communications pass), with the same ramps;
+        each within ``[stop_ramp, duration - stop_ramp]``. A periodic stop (``stop_every``)
+        whose window and ramps would overlap a park's is dropped; explicit ``stop_times``
+        must not overlap one. Default ``()``: none.
     """
 
     name: str
@@ -261,6 +270,7 @@ class TrackSpec:
     stop_times: tuple = ()
     stop_length: float = 300.0
     stop_ramp: float = 30.0
+    parks: tuple = ()
 
     def __post_init__(self):
         _validate(self)
@@ -342,6 +352,7 @@ def _validate(spec):
         must("track.stop_times", "a list of finite times [s]", spec.stop_times)
     object.__setattr__(spec, "stop_times", times)
     r, length, D = spec.stop_ramp, spec.stop_length, spec.duration
+    object.__setattr__(spec, "parks", _parks(spec.parks, r, D))
     for x in times:
         if not (x - r >= 0.0 and x + length + r <= D):
             must(
@@ -353,8 +364,15 @@ def _validate(spec):
     if 0.0 < spec.stop_every < length + 2 * r:
         must("track.stop_every", f"0 or >= stop_length + 2 stop_ramp = {length + 2 * r:g} s", spec.stop_every)
     windows = _rest_windows(spec)
-    for (_, b0), (a1, _) in zip(windows[:-1], windows[1:]):
+    parked = set(_park_windows(spec))
+    for (a0, b0), (a1, b1) in zip(windows[:-1], windows[1:]):
         if a1 - r < b0 + r:
+            if (a0, b0) in parked or (a1, b1) in parked:
+                must(
+                    "track.parks",
+                    f"parks at least 2 stop_ramp = {2 * r:g} s from any other rest window (no overlap)",
+                    (a1, b1 - a1) if (a1, b1) in parked else (a0, b0 - a0),
+                )
             must(
                 "track.stop_times",
                 f"stops at least stop_length + 2 stop_ramp = {length + 2 * r:g} s apart (no overlap)",
@@ -362,17 +380,52 @@ def _validate(spec):
             )
 
 
+def _parks(value, r, D):
+    """``TrackSpec.parks`` checked and normalised: a sorted tuple of ``(start, length)`` floats."""
+    what = "a list of (start, length) pairs [s]"
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
+        must("track.parks", what, value)
+    out = []
+    for item in value:
+        try:
+            a, length = (float(x) for x in item)
+        except (TypeError, ValueError):
+            must("track.parks", what, value)
+        if not (math.isfinite(a) and math.isfinite(length) and length > 0.0):
+            must("track.parks", f"{what}, finite, each length > 0", item)
+        if not (a - r >= 0.0 and a + length + r <= D):
+            must(
+                "track.parks",
+                f"parks in [{r:g}, {D - r:g}] s with their ramps (stop_ramp <= start, "
+                "start + length + stop_ramp <= duration)",
+                (a, length),
+            )
+        out.append((a, length))
+    return tuple(sorted(out))
+
+
+def _park_windows(spec):
+    """The parks' rest windows ``((t_a, t_b), ...)`` [s], sorted."""
+    return tuple((a, a + length) for a, length in spec.parks)
+
+
 def _rest_windows(spec):
     """Sorted rest windows of ``spec`` (see :attr:`TrackSpec.rest_windows`)."""
     if spec.kind == "static":
         return ()
+    parks = _park_windows(spec)
+    r, length = spec.stop_ramp, spec.stop_length
     starts = list(spec.stop_times)
     if spec.stop_every > 0.0:
         k = 1
-        while k * spec.stop_every + spec.stop_length + spec.stop_ramp <= spec.duration:
-            starts.append(k * spec.stop_every)
+        while k * spec.stop_every + length + r <= spec.duration:
+            a = k * spec.stop_every
+            # a periodic stop that would overlap a park (windows and ramps) is not made
+            if not any(a - r < b_p + r and a + length + r > a_p - r for a_p, b_p in parks):
+                starts.append(a)
             k += 1
-    return tuple((a, a + spec.stop_length) for a in sorted(set(starts)))
+    stops = {(a, a + length) for a in starts}
+    return tuple(sorted(stops | set(parks)))
 
 
 #: Named sites: name -> (latitude [deg], east longitude [deg], source). The paper's tracks
@@ -739,7 +792,7 @@ def _theta(spec: TrackSpec, geo: _Geometry, t: np.ndarray):
         return z, z.copy(), z.copy()
     if spec.rest_windows:
         u, du, ddu = motion_clock(spec, t)
-        th, thd, thdd = _theta(replace(spec, stop_every=0.0, stop_times=()), geo, u)
+        th, thd, thdd = _theta(replace(spec, stop_every=0.0, stop_times=(), parks=()), geo, u)
         return th, thd * du, thdd * du * du + thd * ddu
     if spec.kind == "circle":
         L = 2.0 * math.pi * geo.R * geo.sr
@@ -765,7 +818,7 @@ def _yaw(spec: TrackSpec, t: np.ndarray):
         return z, z.copy()
     if spec.rest_windows:
         u, du, _ = motion_clock(spec, t)
-        alpha, alphadot = _yaw(replace(spec, stop_every=0.0, stop_times=()), u)
+        alpha, alphadot = _yaw(replace(spec, stop_every=0.0, stop_times=(), parks=()), u)
         return alpha, alphadot * du
     Tt = spec.turn_duration
     t0 = 0.5 * (spec.duration - Tt)

@@ -151,7 +151,13 @@ TRACK_KEYS = {
 SCENARIO_TRACK_KEYS = tuple(k for k in TRACK_KEYS if k not in ("kind", "duration_h"))
 
 #: Keys of a track's ``stops:`` mapping -> TrackSpec field (seconds; defaults from the schema).
-STOP_KEYS = {"every_s": "stop_every", "at_s": "stop_times", "for_s": "stop_length", "ramp_s": "stop_ramp"}
+STOP_KEYS = {
+    "every_s": "stop_every",
+    "at_s": "stop_times",
+    "for_s": "stop_length",
+    "ramp_s": "stop_ramp",
+    "parks_s": "parks",
+}
 _STOP_DEFAULTS = _config.track_stop_defaults()
 
 #: Optional scenario keys of the sky geometry (lunarnav.study.sky_config): ``epoch`` overrides
@@ -306,13 +312,16 @@ def track_to_config(spec):
     for key, (field, factor) in TRACK_KEYS.items():
         value = getattr(spec, field)
         out[key] = value if factor is None else _units.engineering_value(value, factor)
-    if spec.stop_every > 0.0 or spec.stop_times:  # only then: tracks without stops keep their params
+    # only then: tracks without stops keep their params
+    if spec.stop_every > 0.0 or spec.stop_times or spec.parks:
         out["stops"] = {
             "every_s": spec.stop_every,
             "at_s": list(spec.stop_times),
             "for_s": spec.stop_length,
             "ramp_s": spec.stop_ramp,
         }
+        if spec.parks:  # only then: the shipped tracks with stops keep their params
+            out["stops"]["parks_s"] = [list(p) for p in spec.parks]
     return out
 
 
@@ -332,6 +341,17 @@ def _stops_to_fields(value, where):
                 if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
                     fail(f"{where}.stops.at_s", f"must be a list of finite times in s, got {default!r}")
             out[STOP_KEYS[key]] = tuple(float(x) for x in items)
+        elif key == "parks_s":
+            what = "a list of [start_s, for_s] pairs in s"
+            if isinstance(default, (str, bytes)) or not isinstance(default, (list, tuple)):
+                fail(f"{where}.stops.parks_s", f"must be {what}, got {default!r}")
+            for pair in default:
+                if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+                    fail(f"{where}.stops.parks_s", f"must be {what}, got {default!r}")
+                for x in pair:
+                    if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                        fail(f"{where}.stops.parks_s", f"must be {what} (finite), got {default!r}")
+            out[STOP_KEYS[key]] = tuple((float(a), float(b)) for a, b in default)
         else:
             ok = isinstance(default, (int, float)) and not isinstance(default, bool)
             if not (ok and math.isfinite(default)):
