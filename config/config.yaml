@@ -281,6 +281,13 @@ aiding:
       geometry: sky
       # VIPER's own suite (stereo NavCams, wheels; IMU and star tracker not published: U).
       architectures: [imu, imu+odometry+nhc, imu+odometry+nhc+zupt+zaru, imu+odometry+nhc+zupt+zaru+sun, imu+odometry+nhc+zupt+zaru+star, imu+vo+nhc+zupt+zaru+sun, imu+vo+nhc+zupt+zaru+star]
+      # Wheel slip, a default hazard of the rover presets (issue 29 item 6; lunarnav.aiding.models.rover):
+      # bursts over-reading by 21 % of the speed (V as a magnitude: the wheel-slip errors MER's
+      # incremental bundle adjustment corrected were "as large as 21 %", Li et al.; MER saw up to
+      # 125 % on slopes, Maimone, Cheng & Matthies 2007, V), 60 s each (12 m at 0.2 m/s: a slope
+      # or a crater rim, U), one an hour (U: no published burst statistics), known to the filter
+      # as a white inflation of its odometer variance (optimistic over a burst: docs/aiding.md).
+      rover: {odometer_slip_bursts_per_h: 1, odometer_slip_burst_s: 60, odometer_slip_fraction: 0.21, odometer_slip_in_filter: true}
       # Single changes to the set that keeps the drive within 1 % (VO + star tracker), with the
       # worst point up to the end of the shift (the sensitivity table; the scorecard's words).
       sensitivity:

@@ -259,17 +259,25 @@ aiding:
       scenario: pragyan-like
       geometry: sky
       architectures: [imu, imu+odometry+nhc+zupt+zaru, imu+odometry+nhc+zupt+zaru+sun, imu+vo+nhc+zupt+zaru, imu+vo+nhc+zupt+zaru+sun]
+      # Wheel slip on flat mare regolith: "mild slip and skid" (Yutu-2's two years, Ding et al.,
+      # Sci. Robot. 7, eabj6660 (2022), V, no number): bursts of 10 % (U), 60 s (U), one an hour (U)
+      rover: {odometer_slip_bursts_per_h: 1, odometer_slip_burst_s: 60, odometer_slip_fraction: 0.1, odometer_slip_in_filter: true}
     # Yutu-2: IMU + vision (the Yutu class, Liu et al. 2015, V), wheels; a Sun sensor U.
     yutu2-like:
       scenario: yutu2-like
       geometry: sky
       architectures: [imu, imu+odometry+nhc+zupt+zaru, imu+odometry+nhc+zupt+zaru+sun, imu+vo+nhc+zupt+zaru, imu+vo+nhc+zupt+zaru+sun]
+      # Yutu-2's own "mild slip and skid" (Ding et al. 2022, V, no number): as pragyan-like (U)
+      rover: {odometer_slip_bursts_per_h: 1, odometer_slip_burst_s: 60, odometer_slip_fraction: 0.1, odometer_slip_in_filter: true}
     # LTV: odometry on four wheels and a Sun heading as the Apollo LRV (V: MSFC 1972); star
     # tracker and VO U.
     ltv-sortie:
       scenario: ltv-sortie
       geometry: sky
       architectures: [imu, imu+odometry+nhc, imu+odometry+nhc+zupt+zaru, imu+odometry+nhc+zupt+zaru+sun, imu+odometry+nhc+zupt+zaru+star, imu+vo+nhc+zupt+zaru+star]
+      # Wheel slip at 15 km/h on polar highland slopes: 21 % bursts (V as a magnitude, Li et al.,
+      # as viper-like), 30 s each (125 m, U), two an hour (U)
+      rover: {odometer_slip_bursts_per_h: 2, odometer_slip_burst_s: 30, odometer_slip_fraction: 0.21, odometer_slip_in_filter: true}
     # The multi-day traverse (track above): viper-like's odometer set and its best set, the
     # covariance analysis over 54 h at 1 Hz (194,400 steps), an honest start (a star or Sun fix
     # at rest, lunarnav.study.rover_start), ZUPT and ZARU at every stop and while parked.
@@ -277,6 +285,8 @@ aiding:
       scenario: viper-multiday
       geometry: sky
       architectures: [imu+odometry+nhc+zupt+zaru+sun, imu+odometry+nhc+zupt+zaru+star, imu+vo+nhc+zupt+zaru+star]
+      # viper-like's wheel slip (config/config.yaml: 21 % bursts of 60 s, one an hour)
+      rover: {odometer_slip_bursts_per_h: 1, odometer_slip_burst_s: 60, odometer_slip_fraction: 0.21, odometer_slip_in_filter: true}
     # Their start is the anchors' (lunarnav.study.rover_anchors: the IMU's initial attitude),
     # so both say initial: known (a STIM300 cannot gyrocompass at 44 N: 76 deg).
     lrv-apollo16:
