@@ -115,6 +115,34 @@ def test_stops_config_reaches_the_track_and_round_trips():
         S.resolve_scenario(bad, "b")
 
 
+def test_parks_config_reaches_the_track_and_round_trips():
+    # a night parked between two driving shifts (stops: parks_s), periodic stops around it
+    config = {
+        "tracks": {
+            "shifts": {
+                "preset": "leg",
+                "duration_h": 12,
+                "stops": {"every_s": 1800, "for_s": 300, "parks_s": [[14400, 18300]]},
+            }
+        },
+        "scenarios": {"a": {"tracks": ["shifts"]}},
+    }
+    a = S.resolve_scenario(config, "a")
+    h = a.track("shifts")
+    assert h.parks == ((14400.0, 18300.0),)
+    parked = [w for w in h.rest_windows if w[1] - w[0] > 300.0]
+    assert parked == [(14400.0, 32700.0)]
+    # the periodic stops at 4 h ... 9 h lie in the park; the one at 9.5 h starts 1500 s after it
+    assert not any(14400.0 <= w[0] <= 32700.0 for w in h.rest_windows if w not in parked)
+    assert (34200.0, 34500.0) in h.rest_windows
+    assert S.track_to_config(h)["stops"]["parks_s"] == [[14400.0, 18300.0]]
+    assert S.scenario_from_resolved(json.loads(json.dumps(S.resolved_config(a)))) == a
+    bad = copy.deepcopy(config)
+    bad["tracks"]["shifts"]["stops"]["parks_s"] = [[14400]]
+    with pytest.raises(ValueError, match=r"^config\.tracks\.shifts\.stops\.parks_s: must be a list of"):
+        S.resolve_scenario(bad, "a")
+
+
 def test_track_override_precedence():
     config = {
         "tracks": {
