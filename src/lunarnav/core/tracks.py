@@ -108,7 +108,7 @@ has not quite stopped: within +/- 30 s of the leg end ``|v| <= vmax sin(pi 30 / 
 turns, and the heading (of the case x axis) differs from the course during the turn.
 
 Why one module (about 1,020 lines)
---------------------------------
+----------------------------------
 It is one concept: the closed-form motion of a rover along one circle on the sphere. The
 presets and their specification (``TrackSpec``), the speed profiles and the stops (the
 motion clock ``u(t)``), the geometry ``p(theta)``, its draping over a relief and the exact
