@@ -27,12 +27,15 @@ the skyline (no elevation mask): the sunlit fraction of a track. With
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from lunarnav.core.constants import R_EARTH, R_MOON, R_SUN
 from lunarnav.core.errors import ConfigError
+from lunarnav.core.jit import njit
 from lunarnav.terrain.farfield import FAR_SPACING, R_NEAR, combine, far_field, near_field
 from lunarnav.terrain.grid import lat_lon
 from lunarnav.terrain.horizon import horizon_mask
@@ -62,20 +65,57 @@ class TrackMasks:
     """The cached masks of a track and, per sample, the index of the mask it uses."""
 
     masks: tuple  # of lunarnav.terrain.horizon.HorizonMask
-    index: np.ndarray  # (n,) int
+    index: np.ndarray  # (n,) int, non-decreasing: mask j serves the samples points[j]:points[j + 1]
     points: np.ndarray  # (n_masks,) int, the sample of each mask point
+
+    @functools.cached_property
+    def frames(self) -> np.ndarray:
+        """(n_masks, 3, 3) every mask's frame ``C_mn``."""
+        return np.stack([m.C_mn for m in self.masks])
+
+    @functools.cached_property
+    def observers(self) -> np.ndarray:
+        """(n_masks, 3) [m] every mask's Moon-fixed observer position."""
+        return np.stack([m.C_mn[:, 2] * m.observer_radius for m in self.masks])
+
+    @functools.cached_property
+    def horizons(self) -> np.ndarray:
+        """(n_masks, n_az) [rad] every mask's horizon at infinity (all on the same azimuth bins)."""
+        az = self.masks[0].azimuth
+        if any(len(m.azimuth) != len(az) or m.azimuth[0] != az[0] for m in self.masks):
+            raise ValueError("TrackMasks: masks on different azimuth bins")
+        return np.stack([m.horizon for m in self.masks])
+
+    def slices(self):
+        """``(j, slice)`` of the samples each mask serves (contiguous: ``index`` is non-decreasing)."""
+        ends = np.append(self.points[1:], len(self.index))
+        return [(j, slice(int(a), int(b))) for j, (a, b) in enumerate(zip(self.points, ends))]
+
+
+@njit(cache=True)
+def mask_points(u, spacing):
+    """The samples of the mask points along unit vectors ``u`` (n, 3): the first, then each one
+    at least ``spacing`` [m] of ground (arc on ``R_MOON``) from the previous mask point."""
+    n = u.shape[0]
+    out = np.empty(n, dtype=np.int64)
+    out[0] = 0
+    m = 1
+    p = 0
+    for k in range(1, n):
+        c = u[k, 0] * u[p, 0] + u[k, 1] * u[p, 1] + u[k, 2] * u[p, 2]
+        c = min(max(c, -1.0), 1.0)
+        if R_MOON * math.acos(c) >= spacing:
+            out[m] = k
+            m += 1
+            p = k
+    return out[:m].copy()
 
 
 def track_masks(option: TerrainOption, track, C_mn) -> TrackMasks:
     """Masks along ``track`` every ``option.spacing`` of ground, in the frames ``C_mn`` (n, 3, 3)."""
     u = np.asarray(track.r_m, float)
-    u = u / np.linalg.norm(u, axis=-1, keepdims=True)
-    points = [0]
-    for k in range(1, len(u)):
-        ground = R_MOON * np.arccos(np.clip(u[k] @ u[points[-1]], -1.0, 1.0))
-        if ground >= option.spacing:
-            points.append(k)
-    points = np.array(points)
+    u = np.ascontiguousarray(u / np.linalg.norm(u, axis=-1, keepdims=True))
+    points = mask_points(u, float(option.spacing))
     masks = []
     far, anchor = None, 0
     for k in points:
@@ -120,18 +160,46 @@ def blocked(tm: TrackMasks, option: TerrainOption, kind, r_src_m, ground_distanc
         if not cov[0]:
             raise ConfigError(f"{WHERE}: no terrain source covers the beacon")
         r_src_m = r_src_m * ((norm[0] + h[0]) / norm[0])
+    disc = option.disc if kind in _RADII else "centre"
+    if ground_distance is None:  # a source at infinity: every sample at once
+        d = r_src_m - tm.observers[tm.index]
+        az, el = _angles(tm.frames[tm.index], d)
+        radius = apparent_radius(_RADII[kind], np.linalg.norm(d, axis=-1)) if kind in _RADII else 0.0
+        return _below_horizon(tm, az, el - margin, disc, radius)
     out = np.zeros(len(tm.index), dtype=bool)
-    for j, m in enumerate(tm.masks):
-        sel = np.flatnonzero(tm.index == j)
-        if sel.size == 0:
-            continue
+    for j, sel in tm.slices():  # a surface source: against each mask's terrain in front of it
+        m = tm.masks[j]
         d = r_src_m[sel] - m.C_mn[:, 2] * m.observer_radius
         az, el = angles(m, d)
         radius = apparent_radius(_RADII[kind], np.linalg.norm(d, axis=-1)) if kind in _RADII else 0.0
-        disc = option.disc if kind in _RADII else "centre"
-        dist = None if ground_distance is None else np.asarray(ground_distance, float)[sel]
+        dist = np.asarray(ground_distance, float)[sel]
         out[sel] = blocked_by_terrain(m, az, el - margin, disc=disc, radius=radius, distance=dist)
     return out
+
+
+def _angles(C, d):
+    """Azimuth [0, 2 pi) and elevation [rad] of directions ``d`` (n, 3) each in its frame ``C`` (n, 3, 3)
+    (:func:`lunarnav.terrain.visibility.angles` per sample)."""
+    e = np.einsum("ni,nij->nj", d, C)
+    az = np.mod(np.arctan2(e[:, 0], e[:, 1]), 2.0 * np.pi)
+    el = np.arctan2(e[:, 2], np.hypot(e[:, 0], e[:, 1]))
+    return az, el
+
+
+def _below_horizon(tm, azimuth, elevation, disc, radius):
+    """:func:`lunarnav.terrain.visibility.blocked_by_terrain` at infinity, each sample against its
+    own mask's horizon (:meth:`lunarnav.terrain.horizon.HorizonMask.at`, the same interpolation)."""
+    if disc not in DISCS:
+        raise ValueError(f"terrain.disc: must be one of {', '.join(DISCS)}, got {disc!r}")
+    a0 = tm.masks[0].azimuth[0]
+    n = tm.horizons.shape[1]
+    f = np.mod(azimuth - a0, 2.0 * math.pi) / (2.0 * math.pi / n)
+    i0 = np.floor(f).astype(np.int64) % n
+    i1 = (i0 + 1) % n
+    w = f - np.floor(f)
+    skyline = (1.0 - w) * tm.horizons[tm.index, i0] + w * tm.horizons[tm.index, i1]
+    top = np.asarray(elevation, float) + (np.asarray(radius, float) if disc == "limb" else 0.0)
+    return top < skyline
 
 
 def sunlit(tm: TrackMasks, option: TerrainOption, r_sun_m):

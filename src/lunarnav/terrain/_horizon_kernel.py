@@ -40,6 +40,13 @@ def horizon_bands(u0, east, north, observer_radius, azimuth, ranges, reset, kind
     n_r = ranges.shape[0]
     out = np.full((n_az, n_r), np.nan)
     reach = np.zeros(n_az, dtype=np.int64)
+    # the central angle's cosine and sine per range sample, the same for every ray
+    cos_th = np.empty(n_r)
+    sin_th = np.empty(n_r)
+    for k in range(n_r):
+        th = ranges[k] / R_MOON
+        cos_th[k] = math.cos(th)
+        sin_th[k] = math.sin(th)
     for a in range(n_az):
         ca = math.cos(azimuth[a])
         sa = math.sin(azimuth[a])
@@ -50,9 +57,8 @@ def horizon_bands(u0, east, north, observer_radius, azimuth, ranges, reset, kind
         for k in range(n_r):
             if reset[k]:
                 run = -0.5 * math.pi
-            th = ranges[k] / R_MOON
-            c = math.cos(th)
-            s = math.sin(th)
+            c = cos_th[k]
+            s = sin_th[k]
             cov, h = stack_height(
                 c * u0[0] + s * d0, c * u0[1] + s * d1, c * u0[2] + s * d2, kinds, par, shape, data
             )

@@ -221,6 +221,66 @@ def source_eval(i, fx, fy, kinds, par, shape, data):
 
 
 @njit(cache=True)
+def _weights_h(t):
+    """The Catmull-Rom weights of :func:`_weights` alone (the same arithmetic)."""
+    t2 = t * t
+    t3 = t2 * t
+    return (
+        0.5 * (-t + 2.0 * t2 - t3),
+        0.5 * (2.0 - 5.0 * t2 + 3.0 * t3),
+        0.5 * (t + 4.0 * t2 - 3.0 * t3),
+        0.5 * (-t2 + t3),
+    )
+
+
+@njit(cache=True)
+def source_height(i, fx, fy, par, shape, data):
+    """One source's ``(covered, h, w)`` at fractional indices: :func:`source_eval` without derivatives."""
+    ny = shape[i, 0]
+    nx = shape[i, 1]
+    off = shape[i, 2]
+    wraps = par[i, 7] > 0.5
+    if wraps:
+        fx = fx - nx * math.floor(fx / nx)
+    elif not (fx >= 1.0 and fx < nx - 2.0):
+        return False, 0.0, 0.0
+    if not (fy >= 1.0 and fy < ny - 2.0):
+        return False, 0.0, 0.0
+    ix = int(math.floor(fx))
+    iy = int(math.floor(fy))
+    wx = _weights_h(fx - ix)
+    wy = _weights_h(fy - iy)
+    # the stencil's columns wrap only at the 0/360 deg seam (no modulo elsewhere: it is slow)
+    seam = wraps and (ix < 1 or ix + 2 >= nx)
+    h = 0.0
+    for b in range(4):
+        row = off + (iy - 1 + b) * nx
+        sx = 0.0
+        for a in range(4):
+            jx = ix - 1 + a
+            if seam:
+                jx = jx % nx
+            v = data[row + jx]
+            if v != v:
+                return False, 0.0, 0.0
+            sx += wx[a] * v
+        h += wy[b] * sx
+    blend = par[i, 6]
+    w = 1.0
+    if blend > 0.0:
+        dist = fy - 1.0
+        if ny - 2.0 - fy < dist:
+            dist = ny - 2.0 - fy
+        if not wraps:
+            if fx - 1.0 < dist:
+                dist = fx - 1.0
+            if nx - 2.0 - fx < dist:
+                dist = nx - 2.0 - fx
+        w, _ = _smoothstep(dist / blend)
+    return True, h, w
+
+
+@njit(cache=True)
 def _indices(i, kind, q1, q2, par):
     d1 = q1 - par[i, 0]
     if kind == KIND_CYLINDRICAL:
@@ -295,7 +355,7 @@ def stack_height(ux, uy, uz, kinds, par, shape, data):
         kind = kinds[i]
         q1, q2 = project_q(kind, par[i, 4], par[i, 12], par[i, 13], ux, uy, uz)
         fx, fy = _indices(i, kind, q1, q2, par)
-        cov, h, _, _, w, _, _ = source_eval(i, fx, fy, kinds, par, shape, data)
+        cov, h, w = source_height(i, fx, fy, par, shape, data)
         if not cov:
             continue
         H += rem * w * h

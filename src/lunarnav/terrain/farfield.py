@@ -56,7 +56,7 @@ import numpy as np
 
 from lunarnav.core import frames
 from lunarnav.core.constants import R_MOON
-from lunarnav.terrain._horizon_kernel import horizon_bands, horizon_rays, merge_far
+from lunarnav.terrain._horizon_kernel import horizon_bands, merge_far
 from lunarnav.terrain.horizon import HorizonMask, range_grid
 
 __all__ = ["FarField", "far_field", "near_field", "combine", "azimuth_shift", "R_NEAR", "FAR_SPACING"]
@@ -105,13 +105,16 @@ def _site(stack, lat, lon, height, C_mn, where):
 
 
 def _rays(stack, C, H0, az, rng):
-    return horizon_rays(
+    # horizon_rays' own kernel (no restart of the running maximum), called directly: one
+    # compiled kernel for the near and the far fields, one cache load per process
+    return horizon_bands(
         np.ascontiguousarray(C[:, 2]),
         np.ascontiguousarray(C[:, 0]),
         np.ascontiguousarray(C[:, 1]),
         H0,
         az,
         np.ascontiguousarray(rng),
+        np.zeros(len(rng), dtype=np.bool_),
         *stack.packed,
     )
 
