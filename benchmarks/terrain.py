@@ -1,7 +1,8 @@
 """Terrain: the cost of a site's horizon mask, and the south-pole numbers beside the published anchors.
 
 Run ``python benchmarks/terrain.py`` (options ``--years``, ``--step-h``, ``--epoch``,
-``--no-sky``, ``--no-anchors``). First one line per site and stack::
+``--no-masks``, ``--no-sky``, ``--no-case``, ``--repeat``, ``--no-anchors``). First one line
+per site and stack::
 
     mask site=<name> stack=<grids> azimuths=720 ranges=<n> reach_km=<min> cpu_s=<t>
 
@@ -15,6 +16,15 @@ the largest difference of the two sets of masks' horizons::
 
     sky track=<preset> samples=<n> sources=<m> smooth_cpu_s=<t> terrain_cpu_s=<t> masks=<k> ratio=<r>
         anchors=<a> full_cpu_s=<t> full_ratio=<r> max_diff_deg=<d>
+
+Then, unless ``--no-case``, the default run's terrain case (``ridge-summit-terrain`` of
+``config/config.yaml``: a 152-m circle at Connecting Ridge's summit, 2 h at 1 Hz, masks
+every 100 m) beside its smooth twin ``ridge-summit-smooth``, the best of ``--repeat`` warm
+runs (CPU time) of :func:`lunarnav.sky.geometry.sky_geometry` (goal: within 2x), and the
+cost of its masks alone (:func:`lunarnav.sky.terrain_masks.track_masks`) per mask::
+
+    case scenario=ridge-summit-terrain samples=<n> masks=<k> smooth_cpu_s=<t> terrain_cpu_s=<t>
+        ratio=<r> masks_cpu_s=<t> per_mask_ms=<t>
 
 Then, unless
 ``--no-anchors``, the Earth-visible share and the sunlit fraction over ``--years`` (default
@@ -43,13 +53,17 @@ import argparse
 import dataclasses
 import resource
 import time
+from pathlib import Path
 
 import numpy as np
+import yaml
 
-from lunarnav.core import tracks
+from lunarnav.core import navigation_errors, tracks
 from lunarnav.report.published_table import terrain_rows
 from lunarnav.sky import geometry as sky
-from lunarnav.study import sky_config
+from lunarnav.sky import terrain_masks
+from lunarnav.study import check, sky_config
+from lunarnav.study import scenario as lscen
 from lunarnav.study.terrain_anchors import STACK, terrain_shares
 from lunarnav.terrain import bundled, horizon
 
@@ -106,6 +120,45 @@ def skies(epoch):
         )
 
 
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _best(f, repeat):
+    best = np.inf
+    for _ in range(max(1, repeat)):
+        c0 = _cpu()
+        f()
+        best = min(best, _cpu() - c0)
+    return best
+
+
+def case(repeat, name="ridge-summit-terrain", twin="ridge-summit-smooth"):
+    """The default run's terrain case's sky beside its smooth twin's (best of ``repeat``, CPU)."""
+    study = check.check_study(yaml.safe_load((ROOT / "config" / "config.yaml").read_text()))
+    runs = {}
+    for sc in (name, twin):
+        scen = study.scenarios[sc]
+        p = lscen.track_params(scen, scen.track_names[0])
+        track = lscen.track_from_params(p)
+        cfg = study.scenario_sky[sc]
+        runs[sc] = (track, p["epoch"], sky_config.sky_sources(cfg), sky_config.sky_terrain(cfg))
+    for track, epoch, sources, terrain in runs.values():
+        sky.sky_geometry(track, epoch, sources, terrain=terrain)  # warm-up (ephemeris, kernels)
+    cost = {
+        sc: _best(lambda r=r: sky.sky_geometry(r[0], r[1], r[2], terrain=r[3]), repeat)
+        for sc, r in runs.items()
+    }
+    track, _, _, terrain = runs[name]
+    C = navigation_errors.C_mn_along(track)
+    tm = terrain_masks.track_masks(terrain, track, C)
+    masks = _best(lambda: terrain_masks.track_masks(terrain, track, C), repeat)
+    print(
+        f"case scenario={name} samples={len(track.t)} masks={len(tm.masks)} "
+        f"smooth_cpu_s={cost[twin]:.3f} terrain_cpu_s={cost[name]:.3f} ratio={cost[name] / cost[twin]:.2f} "
+        f"masks_cpu_s={masks:.3f} per_mask_ms={1e3 * masks / len(tm.masks):.1f}"
+    )
+
+
 def anchors(epoch, years, step_h):
     rows = terrain_shares(epoch, years, step_h)
     print(f"# {rows[0]['span']}; stack {rows[0]['stack']}")
@@ -129,11 +182,17 @@ def main(argv=None):
     p.add_argument("--epoch", default="2026-01-01T00:00:00Z")
     p.add_argument("--no-anchors", action="store_true")
     p.add_argument("--no-sky", action="store_true")
+    p.add_argument("--no-case", action="store_true")
+    p.add_argument("--no-masks", action="store_true")
+    p.add_argument("--repeat", type=int, default=5, help="warm runs of the case's sky (the best is printed)")
     a = p.parse_args(argv)
     t0 = time.perf_counter()
-    masks()
+    if not a.no_masks:
+        masks()
     if not a.no_sky:
         skies(a.epoch)
+    if not a.no_case:
+        case(a.repeat)
     if not a.no_anchors:
         anchors(a.epoch, a.years, a.step_h)
     print(f"# wall {time.perf_counter() - t0:.1f} s")

@@ -133,6 +133,47 @@ scenarios:
     histories: 2
     histories_per_job: 2
     epoch: "2026-01-28T10:00:00Z"
+  # A window where the terrain hides the Sun (issue 27; docs/sites.md, terrain cases): a rover
+  # parked on the flank of Connecting Ridge, the 200-m grid's cell at 89.4748 S, 215.2867 E
+  # (-144.7133 E), 1418 m above the 1737.4-km sphere (455 m below the ridge's summit, 2.5 km
+  # away), for 6 h from 2026-01-17T12:00Z (DE421). The Sun's centre stays 1.56-1.58 deg
+  # above the smooth sphere's horizon the whole window (the sphere sees it throughout), at
+  # azimuth 336.7 to 333.7 deg in the grid frame (0.5 deg/h), where a knoll 1.9-2.6 km away
+  # sets the skyline: 2.49 deg at the start, 0.26 deg at the end (the DEM's ray at the Sun's
+  # own azimuth). So the knoll hides the Sun for the first 2.9 h (by 0.91 deg at the start)
+  # and the Sun clears it for the rest (by 1.30 deg at the end): sunlit 51.7 % of the window
+  # by its centre, 65.1 % by its upper limb, 100 % on the sphere; a Sun-heading rover
+  # (rover.sun_usable) gets no fix until 14:54Z (tests/test_terrain_sun_window.py checks the
+  # flags against the ephemeris and the DEM's ray, within the mask's 0.5-deg resolution).
+  # Found by a search over the 200-m grid every 2.4 km and 90 days from 2026-01-01 at 5 min
+  # (6-h windows with the sphere seeing the Sun above 0.3 deg, the terrain hiding it by more
+  # than 0.3 deg for 1.5 h and showing it by more than 0.3 deg for 1.5 h, one crossing; this
+  # site had the widest margins). Assumes: the shipped LOLA LDEM_4 + 200-m grid (dem:
+  # south-pole; the 200-m grid's interpolation is the terrain, its 10-m-class error not
+  # propagated: 10 m at 2 km is 0.3 deg, the crossing moves by ~1 h), the Sun's centre (disc:
+  # centre), a camera 2 m above the DEM, no light scattered or reflected by the terrain. Its
+  # smooth twin is the same with terrain: none. One mask (a parked rover): the sky of each
+  # costs about a second.
+  ridge-flank-sun-terrain:
+    tracks:
+      static-ridge-flank: {preset: static, center_lat_deg: -89.4748, center_lon_deg: -144.7133, duration_h: 6}
+    duration_h: 6
+    histories: 2
+    histories_per_job: 2
+    epoch: "2026-01-17T12:00:00Z"
+    sky: true
+    imu_study: false          # sky files and aiding cases only
+    terrain: {dem: south-pole, disc: centre, antenna_height_m: 2, mask_spacing_m: 100}
+  ridge-flank-sun-smooth:
+    tracks:
+      static-ridge-flank: {preset: static, center_lat_deg: -89.4748, center_lon_deg: -144.7133, duration_h: 6}
+    duration_h: 6
+    histories: 2
+    histories_per_job: 2
+    epoch: "2026-01-17T12:00:00Z"
+    sky: true
+    imu_study: false
+    terrain: none
 
 sweeps:
   # Monte Carlo, 100 histories: a rover that accelerates, cruises and brakes (the
