@@ -69,11 +69,6 @@ class TrackMasks:
     points: np.ndarray  # (n_masks,) int, the sample of each mask point
 
     @functools.cached_property
-    def frames(self) -> np.ndarray:
-        """(n_masks, 3, 3) every mask's frame ``C_mn``."""
-        return np.stack([m.C_mn for m in self.masks])
-
-    @functools.cached_property
     def observers(self) -> np.ndarray:
         """(n_masks, 3) [m] every mask's Moon-fixed observer position."""
         return np.stack([m.C_mn[:, 2] * m.observer_radius for m in self.masks])
@@ -88,6 +83,10 @@ class TrackMasks:
 
     def slices(self):
         """``(j, slice)`` of the samples each mask serves (contiguous: ``index`` is non-decreasing)."""
+        return self._slices
+
+    @functools.cached_property
+    def _slices(self):
         ends = np.append(self.points[1:], len(self.index))
         return [(j, slice(int(a), int(b))) for j, (a, b) in enumerate(zip(self.points, ends))]
 
@@ -161,9 +160,9 @@ def blocked(tm: TrackMasks, option: TerrainOption, kind, r_src_m, ground_distanc
             raise ConfigError(f"{WHERE}: no terrain source covers the beacon")
         r_src_m = r_src_m * ((norm[0] + h[0]) / norm[0])
     disc = option.disc if kind in _RADII else "centre"
-    if ground_distance is None:  # a source at infinity: every sample at once
+    if ground_distance is None:  # a source at infinity: every sample against its mask's horizon at once
         d = r_src_m - tm.observers[tm.index]
-        az, el = _angles(tm.frames[tm.index], d)
+        az, el = _angles(tm, d)
         radius = apparent_radius(_RADII[kind], np.linalg.norm(d, axis=-1)) if kind in _RADII else 0.0
         return _below_horizon(tm, az, el - margin, disc, radius)
     out = np.zeros(len(tm.index), dtype=bool)
@@ -177,10 +176,12 @@ def blocked(tm: TrackMasks, option: TerrainOption, kind, r_src_m, ground_distanc
     return out
 
 
-def _angles(C, d):
-    """Azimuth [0, 2 pi) and elevation [rad] of directions ``d`` (n, 3) each in its frame ``C`` (n, 3, 3)
-    (:func:`lunarnav.terrain.visibility.angles` per sample)."""
-    e = np.einsum("ni,nij->nj", d, C)
+def _angles(tm, d):
+    """Azimuth [0, 2 pi) and elevation [rad] of directions ``d`` (n, 3), each sample in its mask's
+    frame (:func:`lunarnav.terrain.visibility.angles` on each mask's samples)."""
+    e = np.empty_like(d)
+    for j, sel in tm.slices():
+        e[sel] = d[sel] @ tm.masks[j].C_mn
     az = np.mod(np.arctan2(e[:, 0], e[:, 1]), 2.0 * np.pi)
     el = np.arctan2(e[:, 2], np.hypot(e[:, 0], e[:, 1]))
     return az, el
