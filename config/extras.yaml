@@ -2,7 +2,7 @@
 #
 #   snakemake --cores 2 --configfile config/extras.yaml
 #
-# runs the default study plus what is below (227 more jobs, 353 in all, as `snakemake -n -F`
+# runs the default study plus what is below (229 more jobs, 355 in all, as `snakemake -n -F`
 # counts them on 2026-12-25; on 2026-12-15 the 206 jobs of that day took 6 min 48 s on 2 idle
 # cores from an empty results/; with a target, put the target before --configfile, which
 # takes every word after it as a file). They are not in the default run to keep it to a few
