@@ -27,6 +27,33 @@ states (sensor constants and Gauss-Markov biases, n_f - 9), the other live state
 every loop of :func:`compact_propagate` and :func:`symmetric_update` runs over contiguous
 memory with fixed bounds. Its numbers equal the dense recursion's to rounding
 (``tests/test_covariance_kernel.py``).
+
+Bundles (conventions)
+---------------------
+The compiled kernels take their per-run arrays as named tuples (numba reads a field by name
+at compile time: no cost over loose arguments) and read them by field name only. All SI,
+inertial frame ``i``; ``n_steps`` IMU steps, ``d`` states
+(:class:`lunarnav.aiding.models.states.StateLayout`), ``m`` scheduled scalar rows:
+
+:data:`Dynamics`
+    The propagation of :func:`propagate`: ``A`` (n_steps, 9, 9), ``G`` (n_steps, 9, nd),
+    ``B`` (n_steps, 9, 6) per-step matrices, ``qin`` (6,) the ARW/VRW variance per step
+    [rad^2, m^2/s^2], ``phi``, ``q`` (d - 9,) the slow states' transition and driving
+    noise per step, ``couplings`` (n_c, 2) int64 integrating pairs ``x_a += dt x_b``,
+    ``q_cross`` (n_c,) their cross noise, ``dt`` [s] the IMU step.
+:data:`Rows`
+    One layout of the schedule's rows (:class:`lunarnav.aiding.filter.schedule.Schedule`)
+    for every kernel: ``step`` (m,) int64 sample, ``mtype`` (m,) int64 type code, ``h_nav``
+    (m, 9) the Jacobian on ``[dr, dv, psi]`` at the truth, ``idx`` (m, K) int64 and ``val``
+    (m, K) the further entries (``idx < 0`` unused), ``R`` (m,) white-noise variance,
+    ``usable`` (m,) bool, ``r_src, v_src`` (m, 3) the measurement functions' row parameters
+    (the Monte Carlo's, :func:`lunarnav.aiding.montecarlo.runner.row_parameters`; (0, 3)
+    where no kernel evaluates the rows).
+:data:`Resets`
+    The state bookkeeping of :func:`reset_states` and :func:`copy_states`: ``reset_step``,
+    ``reset_state`` (n_r,) int64 and ``reset_sigma`` (d,) the prior 1-sigma a reset state is
+    redrawn from; the clone copies ``copy_step``, ``copy_dst``, ``copy_src`` (n_cp,) int64
+    (:mod:`lunarnav.aiding.models.states`).
 """
 
 from collections import namedtuple
@@ -37,6 +64,8 @@ from lunarnav.core.jit import njit
 
 __all__ = [
     "Dynamics",
+    "Resets",
+    "Rows",
     "compact_propagate",
     "copy_states",
     "drive_columns",
@@ -44,13 +73,49 @@ __all__ = [
     "live_states",
     "propagate",
     "reset_states",
+    "resets_of",
+    "rows_of",
     "symmetric_update",
 ]
 
-#: Per-run arrays of the propagation (SI): ``A`` (n_steps, 9, 9), ``G`` (n_steps, 9, nd),
-#: ``B`` (n_steps, 9, 6), ``qin`` (6,) ARW/VRW variance per step, ``phi``, ``q`` (n_state - 9,),
-#: ``couplings`` (n_c, 2) int64, ``q_cross`` (n_c,), ``dt`` [s].
+#: Per-run arrays of the propagation (module docstring, *Bundles*).
 Dynamics = namedtuple("Dynamics", "A G B qin phi q couplings q_cross dt")
+#: The schedule's rows, one layout for every kernel (module docstring, *Bundles*).
+Rows = namedtuple("Rows", "step mtype h_nav idx val R usable r_src v_src")
+#: Reset and clone-copy bookkeeping of a state layout (module docstring, *Bundles*).
+Resets = namedtuple("Resets", "reset_step reset_state reset_sigma copy_step copy_dst copy_src")
+
+
+def rows_of(sched, idx=None, r_src=None, v_src=None):
+    """:data:`Rows` of a :class:`lunarnav.aiding.filter.schedule.Schedule`.
+
+    ``idx`` (m, K) int64 replaces the schedule's state indices (the covariance analysis'
+    compact ones); ``r_src, v_src`` (m, 3) the row parameters (None: (0, 3), not evaluated).
+    """
+    none = np.zeros((0, 3))
+    return Rows(
+        sched.step,
+        sched.mtype,
+        sched.h_nav,
+        sched.idx if idx is None else idx,
+        sched.val,
+        sched.R,
+        sched.usable,
+        none if r_src is None else r_src,
+        none if v_src is None else v_src,
+    )
+
+
+def resets_of(states):
+    """:data:`Resets` of a :class:`lunarnav.aiding.models.states.StateLayout`."""
+    return Resets(
+        states.reset_step,
+        states.reset_state,
+        states.reset_sigma,
+        states.copy_step,
+        states.copy_dst,
+        states.copy_src,
+    )
 
 
 @njit(cache=True, inline="always")

@@ -32,6 +32,7 @@ skipped); about 0.2-0.4 s for 6 h at 1 Hz with the paper's IMU (``benchmarks/aid
 
 import dataclasses
 import weakref
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,7 +48,21 @@ from lunarnav.core.constants import OMEGA_MOON
 from lunarnav.core.jit import njit
 from lunarnav.core.navigation_errors import C_ni_along
 
-__all__ = ["AidedCovariance", "covariance", "dynamics", "flop_count"]
+__all__ = ["AidedCovariance", "Compact", "Slow", "Steps", "covariance", "dynamics", "flop_count"]
+
+#: The per-step arrays of the compact recursion (:func:`_step_arrays`): ``A`` (n_steps, 9, 9),
+#: ``B`` (n_steps, 9, 6), ``H`` (n_steps, 6, 21) of :func:`lunarnav.core.lincov.step_matrices`,
+#: ``qin`` (6,) the ARW/VRW variance per step [rad^2, m^2/s^2], ``dt`` [s].
+Steps = namedtuple("Steps", "A B H qin dt")
+#: The compact slow states' ``phi``, ``q`` (n - 9,), ``couplings`` (n_c, 2) int64 (compact
+#: indices) and ``q_cross`` (n_c,): the fields of :data:`lunarnav.aiding.filter._kalman.Dynamics`
+#: of the same names, in the compact order (:func:`_compact_layout`).
+Slow = namedtuple("Slow", "phi q couplings q_cross")
+#: The compact order (:func:`_compact_layout`): ``order`` (n,) int64 the full index of each
+#: compact state, ``drv`` (n_f - 9,) int64 the drive columns of the live drive states,
+#: ``gm_col`` (n_gm,) int64 the column of ``B`` each Gauss-Markov process drives
+#: (:func:`_gm_columns`).
+Compact = namedtuple("Compact", "order drv gm_col")
 
 
 @dataclass(frozen=True)
@@ -168,8 +183,8 @@ def _compact_layout(P0, states, schedule):
     Returns ``order`` (n,) the full index of each compact state (the live states of
     :func:`lunarnav.aiding.filter._kalman.live_states`, the clones' sources included, in
     index order: navigation, live drive states, the others), ``drv`` (n_f - 9,) the drive
-    columns of the live drive states, ``slow`` (``phi, q, couplings, q_cross`` of the compact
-    slow states), ``resets`` (the reset and copy schedule in compact indices), ``idx``
+    columns of the live drive states, ``slow`` (:data:`Slow` of the compact slow states),
+    ``resets`` (:data:`lunarnav.aiding.filter._kalman.Resets` in compact indices), ``idx``
     (m, K_EXTRA) the rows' extra Jacobian entries in compact indices (-1: unused, or a state
     that is not live -- ``P`` is zero there, so the term is zero) and ``P0`` compact.
     """
@@ -180,13 +195,13 @@ def _compact_layout(P0, states, schedule):
     pos = np.full(st.n_state + 1, -1, np.int64)  # pos[-1]: the "unused" index -1 maps to -1
     pos[order] = np.arange(order.size)
     slow_full = order[9:] - 9
-    slow = (
+    slow = Slow(
         np.ascontiguousarray(st.phi[slow_full]),
         np.ascontiguousarray(st.q[slow_full]),
         np.ascontiguousarray(pos[st.couplings].reshape(-1, 2)),
         np.ascontiguousarray(st.q_cross),
     )
-    resets = (
+    resets = _kalman.Resets(
         st.reset_step,
         np.ascontiguousarray(pos[st.reset_state]),
         np.ascontiguousarray(st.reset_sigma[order]),
@@ -202,19 +217,17 @@ def _compact_layout(P0, states, schedule):
 def _kf_kernel(steps, slow, compact, resets, P0, Cni, omega, dec, rows, store, var, P_dec, K_out, n_meas):
     """The covariance recursion along the track on the compact ``P`` (:func:`_compact_layout`).
 
-    ``steps = (A, B, H, qin, dt)`` (:func:`_step_arrays`), ``slow = (phi, q, couplings,
-    q_cross)`` and ``compact = (order, drv, gm_col)`` (:func:`_compact_layout`,
-    :func:`_gm_columns`); ``resets = (reset_step, reset_state, reset_sigma, copy_step,
-    copy_dst, copy_src)`` (the clone copies at the end of a sample, after its outputs);
-    ``rows = (step, h_nav, idx, val, R, usable)`` of the schedule; ``P0`` and every state
-    index compact. Outputs (full state indices): ``var`` (n_time, 9) ENU variances, ``P_dec``
-    (n_dec, d, d) (zeroed), ``K_out`` (m, d) (zeroed) if ``store``, ``n_meas`` (n_time,).
+    ``steps`` :data:`Steps`, ``slow`` :data:`Slow`, ``compact`` :data:`Compact`, ``resets``
+    :data:`lunarnav.aiding.filter._kalman.Resets` (the clone copies at the end of a sample,
+    after its outputs), ``rows`` :data:`lunarnav.aiding.filter._kalman.Rows` of the schedule;
+    ``P0`` and every state index compact. Outputs (full state indices): ``var`` (n_time, 9)
+    ENU variances, ``P_dec`` (n_dec, d, d) (zeroed), ``K_out`` (m, d) (zeroed) if ``store``,
+    ``n_meas`` (n_time,).
     """
-    A, B, H, qin, dt = steps
-    phi, q, cpl, qx = slow
-    order, drv, gm_col = compact
-    reset_step, reset_state, reset_sigma, copy_step, copy_dst, copy_src = resets
-    m_step, m_hn, m_idx, m_val, m_R, m_ok = rows
+    A, B, H, qin, dt = steps.A, steps.B, steps.H, steps.qin, steps.dt
+    phi, q, cpl, qx = slow.phi, slow.q, slow.couplings, slow.q_cross
+    order, drv, gm_col = compact.order, compact.drv, compact.gm_col
+    m_step, m_hn, m_idx, m_val, m_R, m_ok = rows.step, rows.h_nav, rows.idx, rows.val, rows.R, rows.usable
     n_steps = A.shape[0]
     n = P0.shape[0]
     P = P0.copy()
@@ -234,7 +247,7 @@ def _kf_kernel(steps, slow, compact, resets, P0, Cni, omega, dec, rows, store, v
     ri = 0
     ci = 0
     for k in range(n_steps + 1):
-        ri = _kalman.reset_states(P, k, reset_step, reset_state, reset_sigma, ri, no_est)
+        ri = _kalman.reset_states(P, k, resets.reset_step, resets.reset_state, resets.reset_sigma, ri, no_est)
         # ---- measurement updates at sample k (sequential scalars, Joseph form)
         while mi < n_m and m_step[mi] == k:
             if m_ok[mi]:
@@ -254,7 +267,7 @@ def _kf_kernel(steps, slow, compact, resets, P0, Cni, omega, dec, rows, store, v
             di += 1
         if k == n_steps:
             break
-        ci = _kalman.copy_states(P, k, copy_step, copy_dst, copy_src, ci)
+        ci = _kalman.copy_states(P, k, resets.copy_step, resets.copy_dst, resets.copy_src, ci)
         for i in range(9):
             for j in range(9):
                 F[i, j] = A[k, i, j]
@@ -332,15 +345,15 @@ def covariance(
     K_out = np.zeros((m if store_gains else 1, st.n_state))
     n_meas = np.zeros(n_time, np.int64)
     _kf_kernel(
-        (A, B, H, qin, dt),
+        Steps(A, B, H, qin, dt),
         slow,
-        (order, drv, _gm_columns(st)),
+        Compact(order, drv, _gm_columns(st)),
         resets,
         P0c,
         Cni,
         OMEGA_MOON,
         dec,
-        (sched.step, sched.h_nav, idx, sched.val, sched.R, sched.usable),
+        _kalman.rows_of(sched, idx),
         bool(store_gains),
         var,
         P_dec,
@@ -399,8 +412,8 @@ def flop_count(aided, track, vertical="surface"):
         int((nz_b @ nz_h[:, c]).astype(bool).sum()) if c < 21 else int(nz_b[:, gm_col[(c - 21) // 3]].sum())
         for c in drv
     )
-    nc = slow[2].shape[0]
-    n_gm = int(np.count_nonzero(slow[0] != 1.0))
+    nc = slow.couplings.shape[0]
+    n_gm = int(np.count_nonzero(slow.phi != 1.0))
     per_step = (
         sum(108 if c < 21 else 9 for c in drv)  # drive_columns
         + 2 * n * g_nnz  # Y: the G part

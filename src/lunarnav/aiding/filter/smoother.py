@@ -146,7 +146,7 @@ def _pinv_sym(P):
 @njit(cache=True)
 def _transition(dyn, k, reset_step, reset_state, r_next, F):
     """Dense ``F`` (d, d) from sample ``k`` to ``k+1``, resets at ``k+1`` (from ``r_next``) applied."""
-    A, G, B, qin, phi, q, cpl, qx, dt = dyn
+    A, G, phi, cpl, dt = dyn.A, dyn.G, dyn.phi, dyn.couplings, dyn.dt
     d = F.shape[0]
     nd = G.shape[2]
     F[:, :] = 0.0
@@ -184,12 +184,15 @@ def _copy_columns(F, k, copy_step, copy_dst, copy_src):
 def _smooth_kernel(dyn, resets, Pck, dec, rows, Cni, omega, var_s, P_s_dec):
     """Backward pass over the checkpoints ``Pck`` (n_dec, d, d) at samples ``dec``.
 
-    Writes the smoothed ENU variances ``var_s`` (n_time, 9) and the smoothed covariance at
-    the decimated samples ``P_s_dec`` (n_dec, d, d).
+    ``dyn`` :data:`lunarnav.aiding.filter._kalman.Dynamics`, ``resets``
+    :data:`lunarnav.aiding.filter._kalman.Resets`, ``rows``
+    :data:`lunarnav.aiding.filter._kalman.Rows`. Writes the smoothed ENU variances ``var_s``
+    (n_time, 9) and the smoothed covariance at the decimated samples ``P_s_dec`` (n_dec, d, d).
     """
-    A = dyn[0]
-    reset_step, reset_state, reset_sigma, copy_step, copy_dst, copy_src = resets
-    m_step, m_hn, m_idx, m_val, m_R, m_ok = rows
+    A = dyn.A
+    reset_step, reset_state, reset_sigma = resets.reset_step, resets.reset_state, resets.reset_sigma
+    copy_step, copy_dst, copy_src = resets.copy_step, resets.copy_dst, resets.copy_src
+    m_step, m_hn, m_idx, m_val, m_R, m_ok = rows.step, rows.h_nav, rows.idx, rows.val, rows.R, rows.usable
     n_steps = A.shape[0]
     d = Pck.shape[1]
     n_dec = dec.shape[0]
@@ -204,7 +207,7 @@ def _smooth_kernel(dyn, resets, Pck, dec, rows, Cni, omega, var_s, P_s_dec):
     PhT = np.zeros(d)
     K = np.zeros(d)
     Mh = np.zeros(d)
-    live = _kalman.live_states(Pck[0], dyn[5], dyn[6], np.concatenate((reset_state, copy_dst)))
+    live = _kalman.live_states(Pck[0], dyn.q, dyn.couplings, np.concatenate((reset_state, copy_dst)))
     F = np.empty((d, d))
     Co = np.zeros((9, 9))
     Mo = np.empty((9, 9))
@@ -222,8 +225,9 @@ def _smooth_kernel(dyn, resets, Pck, dec, rows, Cni, omega, var_s, P_s_dec):
         for k in range(k0, k1):
             ci = _kalman.copy_states(P, k, copy_step, copy_dst, copy_src, ci)
             _kalman.propagate(
-                P, A[k], dyn[1][k], dyn[2][k], dyn[3], dyn[4], dyn[5], dyn[6], dyn[7], dyn[8], Y, Pn, live
-            )
+                P, A[k], dyn.G[k], dyn.B[k], dyn.qin, dyn.phi, dyn.q, dyn.couplings, dyn.q_cross, dyn.dt,
+                Y, Pn, live,
+            )  # fmt: skip
             ri = _kalman.reset_states(P, k + 1, reset_step, reset_state, reset_sigma, ri, no_est)
             Pp[k + 1 - k0] = P
             while mi < m_step.shape[0] and m_step[mi] == k + 1:
@@ -289,10 +293,10 @@ def smoothed_covariance(aided, dyn, Cni, omega):
     P_s = np.zeros_like(aided.P)
     _smooth_kernel(
         dyn,
-        (st.reset_step, st.reset_state, st.reset_sigma, st.copy_step, st.copy_dst, st.copy_src),
+        _kalman.resets_of(st),
         np.ascontiguousarray(aided.P),
         dec,
-        (sched.step, sched.h_nav, sched.idx, sched.val, sched.R, sched.usable),
+        _kalman.rows_of(sched),
         np.ascontiguousarray(Cni),
         float(omega),
         var_s,
@@ -336,10 +340,12 @@ def feedback_rts(P_f, P_p, F, corrections):
 
 @njit(cache=True)
 def _feedback_kernel(dyn, resets, Pck, dec, rows, gains, M, W):
-    """Shared smoother gains (:data:`FeedbackGains`) over the checkpoints ``Pck`` (n_dec, d, d)."""
-    A = dyn[0]
-    reset_step, reset_state, reset_sigma, copy_step, copy_dst, copy_src = resets
-    m_step, m_hn, m_idx, m_val, m_R, m_ok = rows
+    """Shared smoother gains (:data:`FeedbackGains`) over the checkpoints ``Pck`` (n_dec, d, d)
+    (bundles as for :func:`_smooth_kernel`)."""
+    A = dyn.A
+    reset_step, reset_state, reset_sigma = resets.reset_step, resets.reset_state, resets.reset_sigma
+    copy_step, copy_dst, copy_src = resets.copy_step, resets.copy_dst, resets.copy_src
+    m_step, m_hn, m_idx, m_val, m_R, m_ok = rows.step, rows.h_nav, rows.idx, rows.val, rows.R, rows.usable
     n_steps = A.shape[0]
     d = Pck.shape[1]
     n_dec = dec.shape[0]
@@ -354,7 +360,7 @@ def _feedback_kernel(dyn, resets, Pck, dec, rows, gains, M, W):
     PhT = np.zeros(d)
     K = np.zeros(d)
     Mh = np.zeros(d)
-    live = _kalman.live_states(Pck[0], dyn[5], dyn[6], np.concatenate((reset_state, copy_dst)))
+    live = _kalman.live_states(Pck[0], dyn.q, dyn.couplings, np.concatenate((reset_state, copy_dst)))
     F = np.empty((d, d))
     no_est = np.empty(0)
     for jseg in range(n_dec):
@@ -370,8 +376,9 @@ def _feedback_kernel(dyn, resets, Pck, dec, rows, gains, M, W):
             r_at[k - k0] = ri
             ci = _kalman.copy_states(P, k, copy_step, copy_dst, copy_src, ci)
             _kalman.propagate(
-                P, A[k], dyn[1][k], dyn[2][k], dyn[3], dyn[4], dyn[5], dyn[6], dyn[7], dyn[8], Y, Pn, live
-            )
+                P, A[k], dyn.G[k], dyn.B[k], dyn.qin, dyn.phi, dyn.q, dyn.couplings, dyn.q_cross, dyn.dt,
+                Y, Pn, live,
+            )  # fmt: skip
             ri = _kalman.reset_states(P, k + 1, reset_step, reset_state, reset_sigma, ri, no_est)
             Pp[k + 1 - k0] = P
             while mi < m_step.shape[0] and m_step[mi] == k + 1:
@@ -419,10 +426,10 @@ def feedback_gains(aided, dyn):
     W = np.zeros((sched.step.size, d))
     _feedback_kernel(
         dyn,
-        (st.reset_step, st.reset_state, st.reset_sigma, st.copy_step, st.copy_dst, st.copy_src),
+        _kalman.resets_of(st),
         np.ascontiguousarray(aided.P),
         dec,
-        (sched.step, sched.h_nav, sched.idx, sched.val, sched.R, sched.usable),
+        _kalman.rows_of(sched),
         np.ascontiguousarray(aided.gains, dtype=float),
         M,
         W,

@@ -40,13 +40,30 @@ def extended_history(
     lock-out recovery) and ``rbook`` its :func:`lunarnav.aiding.filter.gate.recovery_book`;
     ``status`` (m,) int8 output, each row's :data:`lunarnav.aiding.filter.gate.ACCEPTED` or
     ``REJECTED`` (0: not processed)."""
-    r_true, v_true, Cni, dec, C_true = truth
-    m_step, m_type, m_idx, m_val, m_R, m_ok, r_src, v_src = rows
-    Mg, Ma, gm_off = sensor
-    fb_sign, reset_step, reset_state, reset_sigma = book[0], book[1], book[2], book[3]
-    copy_step, copy_dst, copy_src, clone_steps, c0 = book[4], book[5], book[6], book[7], book[8]
-    A, G, B, qin, phi, q, cpl, qx, dt = dyn
-    gm, omega, radius, surface, n_iter, nominal = const
+    r_true, v_true, Cni, dec, C_true = truth.r_true, truth.v_true, truth.Cni, truth.dec, truth.C_ib
+    m_step, m_type, m_idx, m_val, m_R, m_ok = rows.step, rows.mtype, rows.idx, rows.val, rows.R, rows.usable
+    r_src, v_src = rows.r_src, rows.v_src
+    Mg, Ma, gm_off = sensor.Mg, sensor.Ma, sensor.gm_off
+    fb_sign, clone_steps, c0 = book.fb_sign, book.clone_steps, book.clone0
+    reset_step, reset_state, reset_sigma = (
+        book.resets.reset_step,
+        book.resets.reset_state,
+        book.resets.reset_sigma,
+    )
+    copy_step, copy_dst, copy_src = book.resets.copy_step, book.resets.copy_dst, book.resets.copy_src
+    A, G, B, qin, phi, q, cpl, qx, dt = (
+        dyn.A,
+        dyn.G,
+        dyn.B,
+        dyn.qin,
+        dyn.phi,
+        dyn.q,
+        dyn.couplings,
+        dyn.q_cross,
+        dyn.dt,
+    )
+    gm, omega, radius, surface = const.gm, const.omega, const.radius, const.surface
+    n_iter, nominal = const.iterations, const.nominal
     n_steps = dth.shape[0]
     d = P0.shape[0]
     P = P0.copy()

@@ -36,7 +36,7 @@ _ZARU = TYPE_CODES["zaru"]
 
 @njit(cache=True, nogil=True, fastmath=True)
 def gain_history(
-    dth, dvm, truth, rows, h_nav, gains, z, sensor, book, dyn, const, r0, v0, C0, out_r, out_v, out_a, res,
+    dth, dvm, truth, rows, gains, z, sensor, book, dyn, const, r0, v0, C0, out_r, out_v, out_a, res,
     out_g, gate, S, group, recover, rbook, status,
 ):  # fmt: skip
     """One closed-loop history with shared gains.
@@ -46,10 +46,10 @@ def gain_history(
     dth, dvm : (n_steps, 3) [rad, m/s]
         Measured IMU increments, body frame.
     truth, rows, sensor, book, dyn, const
-        The bundles of :mod:`lunarnav.aiding.montecarlo` (``Truth``, ``Rows``, ``Sensor``,
-        ``Bookkeeping``, :class:`lunarnav.aiding.filter._kalman.Dynamics`, ``Constants``).
-    h_nav : (m, 9)
-        The schedule's Jacobian rows on ``[dr_i, dv_i, psi_i]`` (at the true state).
+        The bundles of :mod:`lunarnav.aiding.montecarlo.runner` (``Truth``, ``Sensor``,
+        ``Bookkeeping``, ``Constants``) and :mod:`lunarnav.aiding.filter._kalman` (``Rows``:
+        its ``h_nav`` the schedule's Jacobian rows on ``[dr_i, dv_i, psi_i]`` at the true state,
+        which the shared gains go with; ``Dynamics``).
     gains : (m, n_state)
         The covariance analysis' gain of every scalar row.
     z : (m,) [m or m/s]
@@ -80,21 +80,14 @@ def gain_history(
     A ZARU row's innovation is measured minus predicted
     (:func:`lunarnav.aiding.montecarlo._closed_loop.zaru_innovation`), the sign of its row.
     """
-    r_true, v_true, Cni, dec, C_true = truth[0], truth[1], truth[2], truth[3], truth[4]
-    m_step, m_type, m_idx, m_val, m_ok, r_src, v_src = (
-        rows[0],
-        rows[1],
-        rows[2],
-        rows[3],
-        rows[5],
-        rows[6],
-        rows[7],
-    )
-    Mg, Ma, gm_off = sensor[0], sensor[1], sensor[2]
-    fb_sign, reset_step, reset_state = book[0], book[1], book[2]
-    clone_steps, c0 = book[7], book[8]
-    phi, cpl, dt = dyn[4], dyn[6], dyn[8]
-    gm, omega, radius, surface = const[0], const[1], const[2], const[3]
+    r_true, v_true, Cni, dec, C_true = truth.r_true, truth.v_true, truth.Cni, truth.dec, truth.C_ib
+    m_step, m_type, m_idx, m_val, m_ok = rows.step, rows.mtype, rows.idx, rows.val, rows.usable
+    h_nav, r_src, v_src = rows.h_nav, rows.r_src, rows.v_src
+    Mg, Ma, gm_off = sensor.Mg, sensor.Ma, sensor.gm_off
+    fb_sign, reset_step, reset_state = book.fb_sign, book.resets.reset_step, book.resets.reset_state
+    clone_steps, c0 = book.clone_steps, book.clone0
+    phi, cpl, dt = dyn.phi, dyn.couplings, dyn.dt
+    gm, omega, radius, surface = const.gm, const.omega, const.radius, const.surface
     n_steps = dth.shape[0]
     d = gains.shape[1]
     no_h = np.empty(0)  # the kernels skip the Jacobian

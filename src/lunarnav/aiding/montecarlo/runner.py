@@ -115,6 +115,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import gammaincinv
 
+from lunarnav.aiding.filter import _kalman
 from lunarnav.aiding.filter import gate as _gate
 from lunarnav.aiding.filter import smoother as _smoother
 from lunarnav.aiding.filter.covariance import dynamics
@@ -160,27 +161,27 @@ _ZARU = TYPE_CODES["zaru"]
 #: :mod:`lunarnav.aiding.montecarlo._gain_filter`).
 GAIN_MODES = ("own", "covariance")
 
-#: Arrays of one run the kernel reads (all SI, inertial frame ``i``):
-#: ``r_true, v_true`` (n_time, 3), ``Cni`` (n_time, 3, 3) inertial -> error frame,
-#: ``dec`` (n_dec,) int64 output samples, ``C_ib`` (n_time, 3, 3) the true attitude.
+#: The bundles the closed-loop kernels read by field name (all SI, inertial frame ``i``), beside
+#: :data:`lunarnav.aiding.filter._kalman.Rows` (the schedule's rows with their parameters
+#: ``r_src, v_src``) and :data:`lunarnav.aiding.filter._kalman.Dynamics` (the conventions of
+#: :mod:`lunarnav.aiding.filter._kalman`, *Bundles*):
+#:
+#: * ``Truth``: ``r_true, v_true`` (n_time, 3) [m, m/s], ``Cni`` (n_time, 3, 3) inertial ->
+#:   error frame, ``dec`` (n_dec,) int64 output samples, ``C_ib`` (n_time, 3, 3) the true attitude;
+#: * ``Sensor``: the compensation ``Mg`` (6, 3, 3), ``Ma`` (9, 3, 3) of
+#:   :func:`lunarnav.core.lincov.param_matrices`, ``gm_off`` (2,) int64 the first gyro / accelerometer
+#:   Gauss-Markov state (-1 absent);
+#: * ``Bookkeeping``: ``fb_sign`` (d,) the feedback sign of each state, ``resets``
+#:   (:data:`lunarnav.aiding.filter._kalman.Resets`), ``clone_steps`` (n_b,) int64 the baseline
+#:   starts where the pose is cloned, ``clone0`` the first of the six clone states (``-1``: no
+#:   visual odometry);
+#: * ``Constants``: ``gm`` [m^3/s^2], ``omega`` [rad/s], ``radius`` [m], ``surface`` (bool),
+#:   ``iterations`` (int: relinearisations of the extended filter's state-dependent rows,
+#:   :data:`ITERATIONS`), ``nominal`` (bool: their augmented entries at the reference trajectory,
+#:   :data:`ENTRY_MODES`).
 Truth = namedtuple("Truth", "r_true v_true Cni dec C_ib")
-#: Schedule rows: ``step, mtype`` (m,) int64, ``idx`` (m, K) int64, ``val`` (m, K), ``R`` (m,),
-#: ``usable`` (m,) bool, ``r_src, v_src`` (m, 3) source state at each row (the rover rows'
-#: parameters: :mod:`lunarnav.aiding.models._observation_kernels`).
-Rows = namedtuple("Rows", "step mtype idx val R usable r_src v_src")
-#: Sensor compensation: ``Mg`` (6, 3, 3), ``Ma`` (9, 3, 3) of :func:`lunarnav.core.lincov.param_matrices`,
-#: ``gm_off`` (2,) int64 first gyro/accel Gauss-Markov state (-1 absent).
 Sensor = namedtuple("Sensor", "Mg Ma gm_off")
-#: State bookkeeping: ``fb_sign`` (d,), ``reset_step, reset_state`` (n_r,) int64, ``reset_sigma`` (d,);
-#: the clone copies ``copy_step, copy_dst, copy_src`` (n_cp,) int64 (:mod:`lunarnav.aiding.models.states`),
-#: ``clone_steps`` (n_b,) int64 the baseline starts where the pose is cloned, ``clone0`` the
-#: first of the six clone states (``-1``: no visual odometry).
-Bookkeeping = namedtuple(
-    "Bookkeeping", "fb_sign reset_step reset_state reset_sigma copy_step copy_dst copy_src clone_steps clone0"
-)
-#: Scalars: ``gm`` [m^3/s^2], ``omega`` [rad/s], ``radius`` [m], ``surface`` (bool), ``iterations``
-#: (int: relinearisations of the extended filter's state-dependent rows, :data:`ITERATIONS`),
-#: ``nominal`` (bool: their augmented entries at the reference trajectory, :data:`ENTRY_MODES`).
+Bookkeeping = namedtuple("Bookkeeping", "fb_sign resets clone_steps clone0")
 Constants = namedtuple("Constants", "gm omega radius surface iterations nominal")
 #: Where the extended filter evaluates the augmented entries of its state-dependent rows (the
 #: odometer's scale-factor entry ``v_bx``): ``nominal``, the schedule's value on the reference
@@ -252,8 +253,8 @@ class MonteCarlo:
 @njit(cache=True, nogil=True)
 def _observe(truth, rows, z_err, z):
     """Simulated measurements: each row's function at the true state plus its error part."""
-    r_true, v_true, C_true = truth[0], truth[1], truth[4]
-    step, mtype, r_src, v_src = rows[0], rows[1], rows[6], rows[7]
+    r_true, v_true, C_true = truth.r_true, truth.v_true, truth.C_ib
+    step, mtype, r_src, v_src = rows.step, rows.mtype, rows.r_src, rows.v_src
     no_h = np.empty(0)
     for mi in range(step.shape[0]):
         k = step[mi]
@@ -402,7 +403,7 @@ class _Run:
 
     sched: object
     truth: Truth
-    rows: Rows
+    rows: _kalman.Rows
     sensor: Sensor
     book: Bookkeeping
     dyn: object
@@ -439,17 +440,7 @@ def _bookkeeping(st):
     if _rover.VO_CLONE_STATES[0] in st.names:
         clone0 = st.index(_rover.VO_CLONE_STATES[0])
         steps = np.unique(st.copy_step[st.copy_dst == clone0]).astype(np.int64)
-    return Bookkeeping(
-        st.feedback_sign,
-        st.reset_step,
-        st.reset_state,
-        st.reset_sigma,
-        st.copy_step,
-        st.copy_dst,
-        st.copy_src,
-        steps,
-        np.int64(clone0),
-    )
+    return Bookkeeping(st.feedback_sign, _kalman.resets_of(st), steps, np.int64(clone0))
 
 
 def _relative_truth(truth, rows, dt, z):
@@ -491,7 +482,7 @@ def _prepare(
             dec,
             np.ascontiguousarray(track.C_ib),
         ),
-        Rows(sched.step, sched.mtype, sched.idx, sched.val, sched.R, sched.usable, r_src, v_src),
+        _kalman.rows_of(sched, r_src=r_src, v_src=v_src),
         Sensor(np.ascontiguousarray(Mg), np.ascontiguousarray(Ma), st.gm_offsets),
         _bookkeeping(st),
         dynamics(track, model, st, vertical),
@@ -629,7 +620,7 @@ def _run_history(
     run, dth, dvm, z, r0, v0, C0, out_r, out_v, out_P, out_a, shared=None, res=None, out_g=None, usable=None,
     status=None,
 ):  # fmt: skip
-    """One history: the extended filter (``shared`` None) or, with ``shared = (h_nav, gains, S)``,
+    """One history: the extended filter (``shared`` None) or, with ``shared = (gains, S)``,
     the linearised filter on the covariance analysis' gains (residuals into ``res`` (m,)); the
     gyro bias estimates into ``out_g`` (n_dec, 3) (None: not kept); ``usable`` (m,) the
     history's usable rows (None: the schedule's), each row's gate status into ``status`` (m,)."""
@@ -646,7 +637,6 @@ def _run_history(
             run.truth,
             rows,
             shared[0],
-            shared[1],
             np.ascontiguousarray(z, dtype=float),
             run.sensor,
             run.book,
@@ -661,7 +651,7 @@ def _run_history(
             res,
             out_g,
             run.gate,
-            shared[2],
+            shared[1],
             run.group,
             run.recover,
             book,
@@ -696,7 +686,7 @@ def _run_history(
 
 
 def _shared_gains(cov, gains):
-    """``(h_nav, gains, S)`` of the covariance analysis for gains mode ``covariance`` (``S`` the
+    """``(gains, S)`` of the covariance analysis for gains mode ``covariance`` (``S`` the
     rows' innovation variance, :func:`lunarnav.aiding.filter.gate.innovation_variance`), None for ``own``."""
     if gains not in GAIN_MODES:
         raise ValueError(f"montecarlo: gains must be one of {', '.join(GAIN_MODES)}, got {gains!r}")
@@ -708,7 +698,6 @@ def _shared_gains(cov, gains):
             "(lunarnav.aiding.filter.covariance.covariance(..., store_gains=True))"
         )
     return (
-        np.ascontiguousarray(cov.schedule.h_nav, dtype=float),
         np.ascontiguousarray(cov.gains, dtype=float),
         _gate.innovation_variance(cov.schedule, np.asarray(cov.gains, float)),
     )
