@@ -451,18 +451,20 @@ def compact_propagate(P, F, B, qin, phi, q, cpl, qx, dt, Y, Pn):
 def reset_states(P, k, reset_step, reset_state, reset_sigma, ri, est):
     """Apply the resets scheduled at sample ``k`` from position ``ri``; return the next position.
 
-    Each reset state is redrawn from its prior: its row and column of ``P`` are zeroed,
-    its variance set to ``reset_sigma^2``, and its estimate ``est`` (if given, size > 0)
-    returns to the prior mean 0.
+    Each reset state is redrawn from its prior: its row and column of ``P`` (if given, size
+    > 0: the linearised closed-loop filter carries no covariance) are zeroed, its variance set
+    to ``reset_sigma^2``, and its estimate ``est`` (if given, size > 0) returns to the prior
+    mean 0.
     """
     d = P.shape[0]
     n = reset_step.shape[0]
     while ri < n and reset_step[ri] == k:
         i = reset_state[ri]
-        for j in range(d):
-            P[i, j] = 0.0
-            P[j, i] = 0.0
-        P[i, i] = reset_sigma[i] * reset_sigma[i]
+        if d > 0:
+            for j in range(d):
+                P[i, j] = 0.0
+                P[j, i] = 0.0
+            P[i, i] = reset_sigma[i] * reset_sigma[i]
         if est.shape[0] > 0:
             est[i] = 0.0
         ri += 1

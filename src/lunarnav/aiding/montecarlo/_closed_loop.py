@@ -20,9 +20,22 @@ from; what they do to the navigation state is the same and lives here once:
   the clone states' estimates like the pose itself, re-taken at each baseline start.
 * :func:`iterated_update` -- the iterated extended filter's update of a row whose Jacobian
   depends on the state (the odometer's ``(1 + s) v_bx``): Gauss-Newton relinearisation;
-* :func:`zaru_innovation` -- a ZARU row's innovation: the history's own gyro output over
-  the row's interval, compensated as :func:`imu_step` compensates it (:func:`gyro_error_estimate`),
-  less the Moon's rate in the navigated body axes.
+* :func:`zaru_innovation`, :func:`zaru_residual` -- a ZARU row's innovation: the history's
+  own gyro output over the row's interval, compensated as :func:`imu_step` compensates it
+  (:func:`gyro_error_estimate`), less the Moon's rate in the navigated body axes; its residual
+  less the row's share of the epoch's estimate so far;
+* :func:`predict`, :func:`augmented_prediction`, :func:`partial_prediction` -- the other rows'
+  prediction at the navigated state (visual odometry against the cloned pose), the augmented
+  estimates' part and the row's ``h x`` of the epoch's estimate so far (sequential scalars);
+* :func:`row_admission` -- how the innovation gate's lock-out recovery meets a row;
+* :func:`end_epoch`, :func:`history_out`, :func:`end_sample` -- the epoch's feedback (pose and
+  clone), the outputs at an output sample, and the end of a sample (the clone taken at a
+  baseline start, the compensated IMU step, the slow states' estimates).
+
+Each filter's epoch loop (:func:`lunarnav.aiding.montecarlo._extended_filter.extended_history`,
+:func:`lunarnav.aiding.montecarlo._gain_filter.gain_history`) is these steps in the same order;
+what is its own is the gain (the history's Joseph update, or the covariance analysis' stored gain)
+and the gate's test (the history's ``S``, or the analysis').
 
 State layout (:mod:`lunarnav.aiding.models.states`): ``[dr_i 0:3, dv_i 3:6, psi_i 6:9, gyro bias
 9:12, gyro scale/non-orthogonality 12:18, accelerometer bias 18:21, accelerometer
@@ -37,15 +50,23 @@ from lunarnav.core.jit import njit
 
 __all__ = [
     "attitude_error_out",
+    "augmented_prediction",
+    "end_epoch",
+    "end_sample",
     "feed_back",
     "feed_back_clone",
     "gyro_error_estimate",
+    "history_out",
     "imu_step",
     "iterated_update",
     "navigation_error_out",
+    "partial_prediction",
+    "predict",
     "propagate_estimates",
+    "row_admission",
     "take_clone",
     "zaru_innovation",
+    "zaru_residual",
 ]
 
 
@@ -137,6 +158,69 @@ def zaru_innovation(z, dth, est, Mg, gm_off, r, v, C, rs, vs, dt, hn):
 
 
 @njit(cache=True, inline="always")
+def partial_prediction(hn, nh, x, idx, val):
+    """A row's ``h x`` of the epoch's estimate ``x`` (n_state,) so far (sequential scalar
+    updates): ``hn[:nh]`` on ``[dr, dv, psi]`` (``nh`` 6 or 9,
+    :func:`lunarnav.aiding.filter._kalman.nav_width`) plus ``val[e]`` at state ``idx[e]``
+    (``idx < 0`` unused)."""
+    hx = 0.0
+    for l in range(nh):
+        hx += hn[l] * x[l]
+    for e in range(idx.shape[0]):
+        j = idx[e]
+        if j >= 0:
+            hx += val[e] * x[j]
+    return hx
+
+
+@njit(cache=True, inline="always")
+def augmented_prediction(y, idx, val, est):
+    """``y`` plus the augmented states' part of a row's prediction: ``val[e] est[idx[e]]``
+    (clock, range bias, scale factor: their current estimates ``est``)."""
+    for e in range(idx.shape[0]):
+        j = idx[e]
+        if j >= 0:
+            y += val[e] * est[j]
+    return y
+
+
+@njit(cache=True, inline="always")
+def zaru_residual(z, dth, est, Mg, gm_off, r, v, C, rs, vs, dt, hn, h_row, x, idx, val):
+    """A ZARU row's residual: :func:`zaru_innovation` (its Jacobian into ``hn``, size 0:
+    none) less the row's :func:`partial_prediction` with ``h_row`` (9,) on ``[dr, dv, psi]``
+    (the Jacobian at the navigated state, or the schedule's at the truth)."""
+    y = zaru_innovation(z, dth, est, Mg, gm_off, r, v, C, rs, vs, dt, hn)
+    return y - partial_prediction(h_row, 9, x, idx, val)
+
+
+@njit(cache=True, inline="always")
+def predict(ty, r, v, C, rs, vs, pr, pC, dtb, hn, val, no_h):
+    """A (non-ZARU) row's function at the navigated state ``r, v, C``: a visual-odometry row
+    against the cloned pose ``pr, pC`` over its baseline ``dtb`` [s]
+    (:func:`lunarnav.aiding.models._observation_kernels.relative_position_value`), the others by
+    type code (:func:`lunarnav.aiding.models._observation_kernels.evaluate`). With ``hn`` (9,)
+    the Jacobian on ``[dr, dv, psi]`` (the VO row's at the reference trajectory, from its
+    entries ``val``); ``hn`` of size 0 (``no_h``): the value only."""
+    if _obs.is_relative(ty):
+        y = _obs.relative_position_value(r, pr, pC, rs, dtb, no_h, no_h)
+        if hn.shape[0] > 0:
+            _obs.relative_reference_jacobian(val, dtb, hn)
+    else:
+        y = _obs.evaluate(ty, r, v, C, rs, vs, hn)
+    return y
+
+
+@njit(cache=True, inline="always")
+def row_admission(thr_row, g, rbook):
+    """How the innovation gate meets a row of group ``g`` (:func:`lunarnav.aiding.filter.gate.admit`;
+    ``thr_row`` its chi-square threshold, 0: not gated): returns ``mode`` (0 excluded, 1 in a
+    re-admission window, 2 tested) and the threshold it is tested against (0: untested)."""
+    mode = _gate.admit(g, rbook) if thr_row > 0.0 else 2
+    thr = thr_row if mode == 2 else 0.0
+    return mode, thr
+
+
+@njit(cache=True, inline="always")
 def zaru_update(
     z, dth, est, Mg, gm_off, r, v, C, rs, vs, dt, hn, x, idx, val, R, P, PhT, K, Mh, live, thr=0.0
 ):  # fmt: skip
@@ -145,15 +229,7 @@ def zaru_update(
     ``P`` (:func:`lunarnav.aiding.filter._kalman.joseph_update`), ``x += K res``. Returns the
     row's gate status (:mod:`lunarnav.aiding.filter.gate`; ``thr`` 0: not gated): a rejected
     row leaves ``x`` and ``P`` unchanged."""
-    y = zaru_innovation(z, dth, est, Mg, gm_off, r, v, C, rs, vs, dt, hn)
-    hx = 0.0
-    for a in range(9):
-        hx += hn[a] * x[a]
-    for e in range(idx.shape[0]):
-        j = idx[e]
-        if j >= 0:
-            hx += val[e] * x[j]
-    res = y - hx
+    res = zaru_residual(z, dth, est, Mg, gm_off, r, v, C, rs, vs, dt, hn, hn, x, idx, val)
     # ---- the innovation gate (lunarnav.aiding.filter.gate)
     if thr > 0.0 and _gate.rejects(res, thr, P, hn, idx, val, R, PhT, live):
         return _gate.REJECTED
@@ -308,3 +384,45 @@ def take_clone(k, clone_steps, qi, r, C, pr, pC):
                 pC[a, b] = C[a, b]
         qi += 1
     return qi
+
+
+@njit(cache=True, inline="always")
+def end_epoch(x, r, v, C, est, fb_sign, const, c0, pr, pC):
+    """The epoch's feedback (:func:`feed_back`; ``const`` the Monte Carlo's ``Constants``) and,
+    with visual odometry (``c0 >= 0`` its first clone state), the cloned pose's
+    (:func:`feed_back_clone`); returns the gravity at the corrected position."""
+    gx, gy, gz = feed_back(x, r, v, C, est, fb_sign, const.surface, const.radius, const.omega, const.gm)
+    if c0 >= 0:
+        feed_back_clone(x, c0, pr, pC)
+    return gx, gy, gz
+
+
+@njit(cache=True, inline="always")
+def history_out(r, v, C, est, truth, k, omega, out_r, out_v, out_a, out_g):
+    """The outputs at output sample ``k``: position and Moon-relative velocity errors
+    (:func:`navigation_error_out`), attitude error (:func:`attitude_error_out`) in the error
+    frame, and the gyro bias estimate ``est[9:12]`` [rad/s] (``truth`` the Monte Carlo's
+    ``Truth``; ``out_*`` (3,))."""
+    navigation_error_out(r, v, truth.r_true[k], truth.v_true[k], truth.Cni[k], omega, out_r, out_v)
+    attitude_error_out(C, truth.C_ib[k], truth.Cni[k], out_a)
+    for a in range(3):
+        out_g[a] = est[9 + a]
+
+
+@njit(cache=True, inline="always")
+def end_sample(
+    k, clone_steps, qi, kc, dth_k, dvm_k, est, sensor, dyn, const, eg, ea, r, v, C, gx, gy, gz, pr, pC
+):
+    """The end of sample ``k`` (after the clone copies of the covariance, if any): at a
+    baseline start the pose cloned into ``pr, pC`` (:func:`take_clone`; ``kc`` the clone's
+    sample), the compensated IMU step (:func:`imu_step`) and the slow states' estimates
+    (:func:`propagate_estimates`). Returns ``qi, kc, gx, gy, gz``."""
+    if qi < clone_steps.shape[0] and clone_steps[qi] == k:
+        kc = k
+    qi = take_clone(k, clone_steps, qi, r, C, pr, pC)
+    gx, gy, gz = imu_step(
+        dth_k, dvm_k, est, sensor.Mg, sensor.Ma, sensor.gm_off, eg, ea, r, v, C, gx, gy, gz, dyn.dt,
+        const.gm, const.omega, const.radius, const.surface,
+    )  # fmt: skip
+    propagate_estimates(est, dyn.phi, dyn.couplings, dyn.dt)
+    return qi, kc, gx, gy, gz

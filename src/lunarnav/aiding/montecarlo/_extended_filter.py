@@ -40,17 +40,11 @@ def extended_history(
     lock-out recovery) and ``rbook`` its :func:`lunarnav.aiding.filter.gate.recovery_book`;
     ``status`` (m,) int8 output, each row's :data:`lunarnav.aiding.filter.gate.ACCEPTED` or
     ``REJECTED`` (0: not processed)."""
-    r_true, v_true, Cni, dec, C_true = truth.r_true, truth.v_true, truth.Cni, truth.dec, truth.C_ib
+    dec = truth.dec
     m_step, m_type, m_idx, m_val, m_R, m_ok = rows.step, rows.mtype, rows.idx, rows.val, rows.R, rows.usable
     r_src, v_src = rows.r_src, rows.v_src
-    Mg, Ma, gm_off = sensor.Mg, sensor.Ma, sensor.gm_off
-    fb_sign, clone_steps, c0 = book.fb_sign, book.clone_steps, book.clone0
-    reset_step, reset_state, reset_sigma = (
-        book.resets.reset_step,
-        book.resets.reset_state,
-        book.resets.reset_sigma,
-    )
-    copy_step, copy_dst, copy_src = book.resets.copy_step, book.resets.copy_dst, book.resets.copy_src
+    Mg, gm_off = sensor.Mg, sensor.gm_off
+    fb_sign, clone_steps, c0, rs = book.fb_sign, book.clone_steps, book.clone0, book.resets
     A, G, B, qin, phi, q, cpl, qx, dt = (
         dyn.A,
         dyn.G,
@@ -62,8 +56,7 @@ def extended_history(
         dyn.q_cross,
         dyn.dt,
     )
-    gm, omega, radius, surface = const.gm, const.omega, const.radius, const.surface
-    n_iter, nominal = const.iterations, const.nominal
+    gm, omega, n_iter, nominal = const.gm, const.omega, const.iterations, const.nominal
     n_steps = dth.shape[0]
     d = P0.shape[0]
     P = P0.copy()
@@ -72,7 +65,7 @@ def extended_history(
     PhT = np.zeros(d)
     K = np.zeros(d)
     Mh = np.zeros(d)
-    live = _kalman.live_states(P0, q, cpl, np.concatenate((reset_state, copy_dst)))
+    live = _kalman.live_states(P0, q, cpl, np.concatenate((rs.reset_state, rs.copy_dst)))
     hn = np.empty(9)
     vrow = np.empty(m_val.shape[1])
     pr = r0.copy()  # the visual odometry's cloned pose (position, C_ib) and its sample
@@ -97,7 +90,7 @@ def extended_history(
     ri = 0
     gx, gy, gz = _mech.gravity(r[0], r[1], r[2], gm)
     for k in range(n_steps + 1):
-        ri = _kalman.reset_states(P, k, reset_step, reset_state, reset_sigma, ri, est)
+        ri = _kalman.reset_states(P, k, rs.reset_step, rs.reset_state, rs.reset_sigma, ri, est)
         if mi < n_m and m_step[mi] == k:
             for i in range(d):
                 x[i] = 0.0
@@ -107,12 +100,11 @@ def extended_history(
                     continue
                 # ---- the gate's lock-out recovery (lunarnav.aiding.filter.gate): how the row is met
                 g = group[mi]
-                mode = _gate.admit(g, rbook) if gate[mi] > 0.0 else 2
+                mode, thr = _loop.row_admission(gate[mi], g, rbook)
                 if mode == 0:  # its source excluded
                     status[mi] = _gate.REJECTED
                     mi += 1
                     continue
-                thr = gate[mi] if mode == 2 else 0.0
                 if m_type[mi] == _ZARU or (n_iter > 0 and _obs.state_dependent_entries(m_type[mi])):
                     if m_type[mi] == _ZARU:
                         st = _loop.zaru_update(
@@ -131,28 +123,16 @@ def extended_history(
                     continue
                 # innovation at the navigated state: y = h(nav) + (augmented estimates) - z
                 vr = m_val[mi]
-                if _obs.is_relative(m_type[mi]):  # against the cloned pose; Jacobian: module docstring
-                    y = _obs.relative_position_value(r, pr, pC, r_src[mi], (k - kc) * dt, no_h, no_h)
-                    _obs.relative_reference_jacobian(vr, (k - kc) * dt, hn)
-                else:
-                    y = _obs.evaluate(m_type[mi], r, v, C, r_src[mi], v_src[mi], hn)
+                y = _loop.predict(
+                    m_type[mi], r, v, C, r_src[mi], v_src[mi], pr, pC, (k - kc) * dt, hn, vr, no_h
+                )
                 if _obs.state_dependent_entries(m_type[mi]):
                     for e in range(vrow.shape[0]):
                         vrow[e] = vr[e]
                     _obs.augmented_entries(m_type[mi], y, m_idx[mi], vrow, est, hn, nominal)
                     vr = vrow
-                for e in range(m_idx.shape[1]):
-                    j = m_idx[mi, e]
-                    if j >= 0:
-                        y += vr[e] * est[j]
-                y -= z[mi]
-                hx = 0.0
-                for l in range(_kalman.nav_width(hn)):
-                    hx += hn[l] * x[l]
-                for e in range(m_idx.shape[1]):
-                    j = m_idx[mi, e]
-                    if j >= 0:
-                        hx += vr[e] * x[j]
+                y = _loop.augmented_prediction(y, m_idx[mi], vr, est) - z[mi]
+                hx = _loop.partial_prediction(hn, _kalman.nav_width(hn), x, m_idx[mi], vr)
                 res = _obs.wrap(m_type[mi], y - hx)  # angles: to (-pi, pi]
                 # ---- the innovation gate (lunarnav.aiding.filter.gate): a rejected row is skipped
                 if thr > 0.0:
@@ -169,29 +149,21 @@ def extended_history(
                 for i in range(d):
                     x[i] += K[i] * res
                 mi += 1
-            gx, gy, gz = _loop.feed_back(x, r, v, C, est, fb_sign, surface, radius, omega, gm)
-            if c0 >= 0:
-                _loop.feed_back_clone(x, c0, pr, pC)
+            gx, gy, gz = _loop.end_epoch(x, r, v, C, est, fb_sign, const, c0, pr, pC)
         if di < dec.shape[0] and dec[di] == k:
-            _loop.navigation_error_out(r, v, r_true[k], v_true[k], Cni[k], omega, out_r[di], out_v[di])
+            _loop.history_out(r, v, C, est, truth, k, omega, out_r[di], out_v[di], out_a[di], out_g[di])
             for a in range(3):
                 for b in range(3):
                     out_P[di, a, b] = P[a, b]
-            _loop.attitude_error_out(C, C_true[k], Cni[k], out_a[di])
-            for a in range(3):
-                out_g[di, a] = est[9 + a]
             di += 1
         if k == n_steps:
             break
         # ---- the clone copies at the end of the sample (covariance and cloned pose)
-        ci = _kalman.copy_states(P, k, copy_step, copy_dst, copy_src, ci)
-        if qi < clone_steps.shape[0] and clone_steps[qi] == k:
-            kc = k
-        qi = _loop.take_clone(k, clone_steps, qi, r, C, pr, pC)
-        # ---- the compensated IMU step, the slow states' estimates
-        gx, gy, gz = _loop.imu_step(
-            dth[k], dvm[k], est, Mg, Ma, gm_off, eg, ea, r, v, C, gx, gy, gz, dt, gm, omega, radius, surface
-        )
-        _loop.propagate_estimates(est, phi, cpl, dt)
+        ci = _kalman.copy_states(P, k, rs.copy_step, rs.copy_dst, rs.copy_src, ci)
+        # ---- the cloned pose, the compensated IMU step, the slow states' estimates
+        qi, kc, gx, gy, gz = _loop.end_sample(
+            k, clone_steps, qi, kc, dth[k], dvm[k], est, sensor, dyn, const, eg, ea, r, v, C, gx, gy, gz,
+            pr, pC,
+        )  # fmt: skip
         _kalman.propagate(P, A[k], G[k], B[k], qin, phi, q, cpl, qx, dt, Y, Pn, live)
     return 0

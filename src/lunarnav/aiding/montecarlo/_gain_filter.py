@@ -22,6 +22,7 @@ relative ``O(|e| / rho)`` and their corrections -- the gain times an innovation 
 
 import numpy as np
 
+from lunarnav.aiding.filter import _kalman
 from lunarnav.aiding.filter import gate as _gate
 from lunarnav.aiding.models import _observation_kernels as _obs
 from lunarnav.aiding.models.measurements import TYPE_CODES
@@ -80,17 +81,16 @@ def gain_history(
     A ZARU row's innovation is measured minus predicted
     (:func:`lunarnav.aiding.montecarlo._closed_loop.zaru_innovation`), the sign of its row.
     """
-    r_true, v_true, Cni, dec, C_true = truth.r_true, truth.v_true, truth.Cni, truth.dec, truth.C_ib
+    dec = truth.dec
     m_step, m_type, m_idx, m_val, m_ok = rows.step, rows.mtype, rows.idx, rows.val, rows.usable
     h_nav, r_src, v_src = rows.h_nav, rows.r_src, rows.v_src
-    Mg, Ma, gm_off = sensor.Mg, sensor.Ma, sensor.gm_off
-    fb_sign, reset_step, reset_state = book.fb_sign, book.resets.reset_step, book.resets.reset_state
-    clone_steps, c0 = book.clone_steps, book.clone0
-    phi, cpl, dt = dyn.phi, dyn.couplings, dyn.dt
-    gm, omega, radius, surface = const.gm, const.omega, const.radius, const.surface
+    Mg, gm_off = sensor.Mg, sensor.gm_off
+    fb_sign, clone_steps, c0, rs = book.fb_sign, book.clone_steps, book.clone0, book.resets
+    dt, gm, omega = dyn.dt, const.gm, const.omega
     n_steps = dth.shape[0]
     d = gains.shape[1]
     no_h = np.empty(0)  # the kernels skip the Jacobian
+    no_P = np.empty((0, 0))  # no covariance per history: resets redraw the estimates only
     r = r0.copy()
     v = v0.copy()
     C = C0.copy()
@@ -99,7 +99,6 @@ def gain_history(
     eg = np.zeros(3)
     ea = np.zeros(3)
     n_m = m_step.shape[0]
-    n_r = reset_step.shape[0]
     mi = 0
     di = 0
     ri = 0
@@ -109,9 +108,7 @@ def gain_history(
     qi = 0
     gx, gy, gz = _mech.gravity(r[0], r[1], r[2], gm)
     for k in range(n_steps + 1):
-        while ri < n_r and reset_step[ri] == k:
-            est[reset_state[ri]] = 0.0
-            ri += 1
+        ri = _kalman.reset_states(no_P, k, rs.reset_step, rs.reset_state, rs.reset_sigma, ri, est)
         if mi < n_m and m_step[mi] == k:
             for i in range(d):
                 x[i] = 0.0
@@ -122,26 +119,18 @@ def gain_history(
                     continue
                 # ---- the gate's lock-out recovery (lunarnav.aiding.filter.gate): how the row is met
                 g = group[mi]
-                mode = _gate.admit(g, rbook) if gate[mi] > 0.0 else 2
+                mode, thr = _loop.row_admission(gate[mi], g, rbook)
                 if mode == 0:  # its source excluded
                     status[mi] = _gate.REJECTED
                     res[mi] = 0.0
                     mi += 1
                     continue
-                thr = gate[mi] if mode == 2 else 0.0
                 if m_type[mi] == _ZARU:
                     # measured minus predicted: the compensated gyro output less the Moon's rate
-                    y = _loop.zaru_innovation(
-                        z[mi], dth, est, Mg, gm_off, r, v, C, r_src[mi], v_src[mi], dt, no_h
-                    )
-                    hx = 0.0
-                    for l in range(9):
-                        hx += h_nav[mi, l] * x[l]
-                    for e in range(m_idx.shape[1]):
-                        j = m_idx[mi, e]
-                        if j >= 0:
-                            hx += m_val[mi, e] * x[j]
-                    res[mi] = y - hx
+                    res[mi] = _loop.zaru_residual(
+                        z[mi], dth, est, Mg, gm_off, r, v, C, r_src[mi], v_src[mi], dt, no_h, h_nav[mi], x,
+                        m_idx[mi], m_val[mi],
+                    )  # fmt: skip
                     # ---- the innovation gate (lunarnav.aiding.filter.gate): a rejected row is skipped
                     out = res[mi] * res[mi] > thr * S[mi]
                     if thr > 0.0 and _gate.after_test(g, out, rbook, recover, recover - 1) == 1:
@@ -154,19 +143,11 @@ def gain_history(
                         x[i] += gains[mi, i] * res[mi]
                     mi += 1
                     continue
-                if _obs.is_relative(m_type[mi]):  # against the cloned pose
-                    y = _obs.relative_position_value(r, pr, pC, r_src[mi], (k - kc) * dt, no_h, no_h)
-                else:
-                    y = _obs.evaluate(m_type[mi], r, v, C, r_src[mi], v_src[mi], no_h)
-                hx = 0.0
-                for l in range(9):
-                    hx += h_nav[mi, l] * x[l]
-                for e in range(m_idx.shape[1]):
-                    j = m_idx[mi, e]
-                    if j >= 0:
-                        y += m_val[mi, e] * est[j]
-                        hx += m_val[mi, e] * x[j]
-                y -= z[mi]
+                y = _loop.predict(
+                    m_type[mi], r, v, C, r_src[mi], v_src[mi], pr, pC, (k - kc) * dt, no_h, m_val[mi], no_h
+                )  # fmt: skip
+                y = _loop.augmented_prediction(y, m_idx[mi], m_val[mi], est) - z[mi]
+                hx = _loop.partial_prediction(h_nav[mi], 9, x, m_idx[mi], m_val[mi])
                 rr = _obs.wrap(m_type[mi], y - hx)  # angles: to (-pi, pi]
                 # ---- the innovation gate (lunarnav.aiding.filter.gate): a rejected row is skipped
                 if thr > 0.0 and _gate.after_test(g, rr * rr > thr * S[mi], rbook, recover, recover - 1) == 1:
@@ -179,23 +160,15 @@ def gain_history(
                 for i in range(d):
                     x[i] += gains[mi, i] * rr
                 mi += 1
-            gx, gy, gz = _loop.feed_back(x, r, v, C, est, fb_sign, surface, radius, omega, gm)
-            if c0 >= 0:
-                _loop.feed_back_clone(x, c0, pr, pC)
+            gx, gy, gz = _loop.end_epoch(x, r, v, C, est, fb_sign, const, c0, pr, pC)
         if di < dec.shape[0] and dec[di] == k:
-            _loop.navigation_error_out(r, v, r_true[k], v_true[k], Cni[k], omega, out_r[di], out_v[di])
-            _loop.attitude_error_out(C, C_true[k], Cni[k], out_a[di])
-            for a in range(3):
-                out_g[di, a] = est[9 + a]
+            _loop.history_out(r, v, C, est, truth, k, omega, out_r[di], out_v[di], out_a[di], out_g[di])
             di += 1
         if k == n_steps:
             break
-        if qi < clone_steps.shape[0] and clone_steps[qi] == k:
-            kc = k
-        qi = _loop.take_clone(k, clone_steps, qi, r, C, pr, pC)  # a baseline start
-        # ---- the compensated IMU step, the slow states' estimates (as the extended filter)
-        gx, gy, gz = _loop.imu_step(
-            dth[k], dvm[k], est, Mg, Ma, gm_off, eg, ea, r, v, C, gx, gy, gz, dt, gm, omega, radius, surface
-        )
-        _loop.propagate_estimates(est, phi, cpl, dt)
+        # ---- the cloned pose, the compensated IMU step, the slow states' estimates (as the extended filter)
+        qi, kc, gx, gy, gz = _loop.end_sample(
+            k, clone_steps, qi, kc, dth[k], dvm[k], est, sensor, dyn, const, eg, ea, r, v, C, gx, gy, gz,
+            pr, pC,
+        )  # fmt: skip
     return 0
