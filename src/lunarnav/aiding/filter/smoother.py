@@ -181,19 +181,10 @@ def _copy_columns(F, k, copy_step, copy_dst, copy_src):
 
 
 @njit(cache=True)
-def _smooth_kernel(dyn, resets, Pck, dec, rows, Cni, omega, var_s, P_s_dec):
-    """Backward pass over the checkpoints ``Pck`` (n_dec, d, d) at samples ``dec``.
-
-    ``dyn`` :data:`lunarnav.aiding.filter._kalman.Dynamics`, ``resets``
-    :data:`lunarnav.aiding.filter._kalman.Resets`, ``rows``
-    :data:`lunarnav.aiding.filter._kalman.Rows`. Writes the smoothed ENU variances ``var_s``
-    (n_time, 9) and the smoothed covariance at the decimated samples ``P_s_dec`` (n_dec, d, d).
-    """
-    A = dyn.A
-    reset_step, reset_state, reset_sigma = resets.reset_step, resets.reset_state, resets.reset_sigma
-    copy_step, copy_dst, copy_src = resets.copy_step, resets.copy_dst, resets.copy_src
-    m_step, m_hn, m_idx, m_val, m_R, m_ok = rows.step, rows.h_nav, rows.idx, rows.val, rows.R, rows.usable
-    n_steps = A.shape[0]
+def _segment_buffers(Pck, dec, n_steps):
+    """Work arrays of a backward pass over the checkpoints ``Pck`` (n_dec, d, d) at samples
+    ``dec``: the filtered and predicted covariances ``Pf``, ``Pp`` of the longest segment and the
+    propagation's and update's work arrays ``Y, Pn, PhT, K, Mh`` (:mod:`lunarnav.aiding.filter._kalman`)."""
     d = Pck.shape[1]
     n_dec = dec.shape[0]
     seg_max = 1
@@ -202,57 +193,93 @@ def _smooth_kernel(dyn, resets, Pck, dec, rows, Cni, omega, var_s, P_s_dec):
     seg_max = max(seg_max, n_steps - dec[n_dec - 1])
     Pf = np.empty((seg_max + 1, d, d))
     Pp = np.empty((seg_max + 1, d, d))
-    Y = np.zeros((9, d))
-    Pn = np.empty((9, 9))
-    PhT = np.zeros(d)
-    K = np.zeros(d)
-    Mh = np.zeros(d)
-    live = _kalman.live_states(Pck[0], dyn.q, dyn.couplings, np.concatenate((reset_state, copy_dst)))
+    return Pf, Pp, (np.zeros((9, d)), np.empty((9, 9)), np.zeros(d), np.zeros(d), np.zeros(d))
+
+
+@njit(cache=True)
+def _forward_segment(dyn, resets, rows, P, k0, k1, live, work, Pf, Pp, r_at):
+    """Rerun the forward filter over samples ``[k0, k1]`` from the checkpoint ``P`` at ``k0``.
+
+    Each step in the order of the filter (:func:`lunarnav.aiding.filter.covariance._kf_kernel`):
+    the clone copies at the end of sample ``k``, the propagation, the resets at ``k + 1``
+    (``Pp[k + 1 - k0]`` the predicted covariance), the scalar updates at ``k + 1``
+    (``Pf[k + 1 - k0]`` the filtered one); ``Pf[0]`` the checkpoint. ``r_at[k - k0]``: the
+    position in the reset schedule of sample ``k + 1``'s resets (:func:`_transition`). The
+    same compiled steps as the forward pass (dense ``P``, the ``live`` states), so
+    bit-identical to it.
+    """
+    Y, Pn, PhT, K, Mh = work
+    m_step = rows.step
+    reset_step = resets.reset_step
+    no_est = np.empty(0)
+    Pf[0] = P
+    mi = np.searchsorted(m_step, k0 + 1)
+    ri = np.searchsorted(reset_step, k0 + 1)
+    ci = np.searchsorted(resets.copy_step, k0)
+    for k in range(k0, k1):
+        r_at[k - k0] = ri
+        ci = _kalman.copy_states(P, k, resets.copy_step, resets.copy_dst, resets.copy_src, ci)
+        _kalman.propagate(
+            P, dyn.A[k], dyn.G[k], dyn.B[k], dyn.qin, dyn.phi, dyn.q, dyn.couplings, dyn.q_cross, dyn.dt,
+            Y, Pn, live,
+        )  # fmt: skip
+        ri = _kalman.reset_states(P, k + 1, reset_step, resets.reset_state, resets.reset_sigma, ri, no_est)
+        Pp[k + 1 - k0] = P
+        while mi < m_step.shape[0] and m_step[mi] == k + 1:
+            if rows.usable[mi]:
+                _kalman.joseph_update(
+                    P, rows.h_nav[mi], rows.idx[mi], rows.val[mi], rows.R[mi], PhT, K, Mh, live
+                )
+            mi += 1
+        Pf[k + 1 - k0] = P
+    return 0
+
+
+@njit(cache=True)
+def _smoother_gain(dyn, resets, k, k0, r_at, Pf, Pp, F):
+    """The RTS gain ``C_k = P_k|k F_k^T P_k+1|k^+`` of sample ``k`` of the segment from ``k0``
+    (:func:`_forward_segment`), ``F`` (d, d) work array: the transition with the resets at
+    ``k + 1`` and the clone copies at the end of ``k`` composed in."""
+    _transition(dyn, k, resets.reset_step, resets.reset_state, r_at[k - k0], F)
+    _copy_columns(F, k, resets.copy_step, resets.copy_dst, resets.copy_src)
+    return Pf[k - k0] @ np.ascontiguousarray(F.T) @ _pinv_sym(Pp[k + 1 - k0])
+
+
+@njit(cache=True)
+def _smooth_kernel(dyn, resets, Pck, dec, rows, Cni, omega, var_s, P_s_dec):
+    """Backward pass over the checkpoints ``Pck`` (n_dec, d, d) at samples ``dec``.
+
+    ``dyn`` :data:`lunarnav.aiding.filter._kalman.Dynamics`, ``resets``
+    :data:`lunarnav.aiding.filter._kalman.Resets`, ``rows``
+    :data:`lunarnav.aiding.filter._kalman.Rows`. Writes the smoothed ENU variances ``var_s``
+    (n_time, 9) and the smoothed covariance at the decimated samples ``P_s_dec`` (n_dec, d, d).
+    """
+    n_steps = dyn.A.shape[0]
+    d = Pck.shape[1]
+    n_dec = dec.shape[0]
+    Pf, Pp, work = _segment_buffers(Pck, dec, n_steps)
+    live = _kalman.live_states(
+        Pck[0], dyn.q, dyn.couplings, np.concatenate((resets.reset_state, resets.copy_dst))
+    )
     F = np.empty((d, d))
     Co = np.zeros((9, 9))
     Mo = np.empty((9, 9))
-    no_est = np.empty(0)
     Ps_next = np.empty((d, d))
     for jseg in range(n_dec - 1, -1, -1):
         k0 = dec[jseg]
         k1 = dec[jseg + 1] if jseg + 1 < n_dec else n_steps
         # ---- rerun the forward filter over [k0, k1] from its checkpoint
-        P = Pck[jseg].copy()
-        Pf[0] = P
-        mi = np.searchsorted(m_step, k0 + 1)
-        ri = np.searchsorted(reset_step, k0 + 1)
-        ci = np.searchsorted(copy_step, k0)
-        for k in range(k0, k1):
-            ci = _kalman.copy_states(P, k, copy_step, copy_dst, copy_src, ci)
-            _kalman.propagate(
-                P, A[k], dyn.G[k], dyn.B[k], dyn.qin, dyn.phi, dyn.q, dyn.couplings, dyn.q_cross, dyn.dt,
-                Y, Pn, live,
-            )  # fmt: skip
-            ri = _kalman.reset_states(P, k + 1, reset_step, reset_state, reset_sigma, ri, no_est)
-            Pp[k + 1 - k0] = P
-            while mi < m_step.shape[0] and m_step[mi] == k + 1:
-                if m_ok[mi]:
-                    _kalman.joseph_update(P, m_hn[mi], m_idx[mi], m_val[mi], m_R[mi], PhT, K, Mh, live)
-                mi += 1
-            Pf[k + 1 - k0] = P
+        r_at = np.empty(max(k1 - k0, 1), np.int64)
+        _forward_segment(dyn, resets, rows, Pck[jseg].copy(), k0, k1, live, work, Pf, Pp, r_at)
         if jseg == n_dec - 1:
             Ps_next[:, :] = Pf[k1 - k0]  # the last sample: smoothed = filtered
             var_s[k1, :] = 0.0
             _lincov.add_enu_variances(Cni, k1, omega, Ps_next, Co, Mo, var_s)
         # ---- backward over the segment
-        r_ptr = np.searchsorted(reset_step, k0 + 1)
-        r_at = np.empty(k1 - k0, np.int64)  # reset pointer of sample k + 1
-        for k in range(k0, k1):
-            while r_ptr < reset_step.shape[0] and reset_step[r_ptr] < k + 1:
-                r_ptr += 1
-            r_at[k - k0] = r_ptr
         for k in range(k1 - 1, k0 - 1, -1):
-            _transition(dyn, k, reset_step, reset_state, r_at[k - k0], F)
-            _copy_columns(F, k, copy_step, copy_dst, copy_src)
-            Pfk = Pf[k - k0]
-            C = Pfk @ np.ascontiguousarray(F.T) @ _pinv_sym(Pp[k + 1 - k0])
+            C = _smoother_gain(dyn, resets, k, k0, r_at, Pf, Pp, F)
             D = Ps_next - Pp[k + 1 - k0]
-            Ps = Pfk + C @ D @ np.ascontiguousarray(C.T)
+            Ps = Pf[k - k0] + C @ D @ np.ascontiguousarray(C.T)
             for i in range(d):
                 for j in range(i, d):
                     a = 0.5 * (Ps[i, j] + Ps[j, i])
@@ -342,60 +369,27 @@ def feedback_rts(P_f, P_p, F, corrections):
 def _feedback_kernel(dyn, resets, Pck, dec, rows, gains, M, W):
     """Shared smoother gains (:data:`FeedbackGains`) over the checkpoints ``Pck`` (n_dec, d, d)
     (bundles as for :func:`_smooth_kernel`)."""
-    A = dyn.A
-    reset_step, reset_state, reset_sigma = resets.reset_step, resets.reset_state, resets.reset_sigma
-    copy_step, copy_dst, copy_src = resets.copy_step, resets.copy_dst, resets.copy_src
-    m_step, m_hn, m_idx, m_val, m_R, m_ok = rows.step, rows.h_nav, rows.idx, rows.val, rows.R, rows.usable
-    n_steps = A.shape[0]
+    n_steps = dyn.A.shape[0]
     d = Pck.shape[1]
     n_dec = dec.shape[0]
-    seg_max = 1
-    for j in range(n_dec - 1):
-        seg_max = max(seg_max, dec[j + 1] - dec[j])
-    seg_max = max(seg_max, n_steps - dec[n_dec - 1])
-    Pf = np.empty((seg_max + 1, d, d))
-    Pp = np.empty((seg_max + 1, d, d))
-    Y = np.zeros((9, d))
-    Pn = np.empty((9, 9))
-    PhT = np.zeros(d)
-    K = np.zeros(d)
-    Mh = np.zeros(d)
-    live = _kalman.live_states(Pck[0], dyn.q, dyn.couplings, np.concatenate((reset_state, copy_dst)))
+    m_step = rows.step
+    Pf, Pp, work = _segment_buffers(Pck, dec, n_steps)
+    live = _kalman.live_states(
+        Pck[0], dyn.q, dyn.couplings, np.concatenate((resets.reset_state, resets.copy_dst))
+    )
     F = np.empty((d, d))
-    no_est = np.empty(0)
     for jseg in range(n_dec):
         k0 = dec[jseg]
         k1 = dec[jseg + 1] if jseg + 1 < n_dec else n_steps
-        P = Pck[jseg].copy()
-        Pf[0] = P
-        mi = np.searchsorted(m_step, k0 + 1)
-        ri = np.searchsorted(reset_step, k0 + 1)
-        ci = np.searchsorted(copy_step, k0)
         r_at = np.empty(max(k1 - k0, 1), np.int64)
-        for k in range(k0, k1):
-            r_at[k - k0] = ri
-            ci = _kalman.copy_states(P, k, copy_step, copy_dst, copy_src, ci)
-            _kalman.propagate(
-                P, A[k], dyn.G[k], dyn.B[k], dyn.qin, dyn.phi, dyn.q, dyn.couplings, dyn.q_cross, dyn.dt,
-                Y, Pn, live,
-            )  # fmt: skip
-            ri = _kalman.reset_states(P, k + 1, reset_step, reset_state, reset_sigma, ri, no_est)
-            Pp[k + 1 - k0] = P
-            while mi < m_step.shape[0] and m_step[mi] == k + 1:
-                if m_ok[mi]:
-                    _kalman.joseph_update(P, m_hn[mi], m_idx[mi], m_val[mi], m_R[mi], PhT, K, Mh, live)
-                mi += 1
-            Pf[k + 1 - k0] = P
+        _forward_segment(dyn, resets, rows, Pck[jseg].copy(), k0, k1, live, work, Pf, Pp, r_at)
         # forward products T = A_k0 ... A_k, and W_row = T K_row for the rows at k + 1
         T = np.eye(d)
         mi = np.searchsorted(m_step, k0 + 1)
         for k in range(k0, k1):
-            _transition(dyn, k, reset_step, reset_state, r_at[k - k0], F)
-            _copy_columns(F, k, copy_step, copy_dst, copy_src)
-            Ak = Pf[k - k0] @ np.ascontiguousarray(F.T) @ _pinv_sym(Pp[k + 1 - k0])
-            T = T @ Ak
+            T = T @ _smoother_gain(dyn, resets, k, k0, r_at, Pf, Pp, F)
             while mi < m_step.shape[0] and m_step[mi] == k + 1:
-                if m_ok[mi]:
+                if rows.usable[mi]:
                     W[mi] = T @ gains[mi]
                 mi += 1
         M[jseg] = T
