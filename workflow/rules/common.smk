@@ -213,6 +213,8 @@ def all_outputs():
 
 
 def _job_size(name, wildcards, threads):
+    if name == "compile_kernels":
+        return lres.kernels_size(wildcards.family)
     if name == "propagate":
         n = int(wildcards.stop) - int(wildcards.first)
         return lres.propagate_size(scenario(wildcards), n, threads)

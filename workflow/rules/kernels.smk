@@ -1,0 +1,54 @@
+# 0. The numba kernels compiled once per family (lunarnav.study.kernels: core = strapdown and
+#    LinCov, aiding = the covariance analyses and the aided Monte Carlo), on one core, before
+#    the jobs that run them: on a cold cache no two jobs compile the same kernel and no
+#    two-thread job compiles on one thread while it holds both cores. The marker names the
+#    cache's digest (the package's source, lunarnav.core.jit): a changed source rebuilds it.
+#    The jobs take it as an ancient() input, an order and never a reason to rerun.
+from lunarnav.core import source_digest as lsource
+from lunarnav.study import kernels as lkernels
+
+
+def kernel_marker(family):
+    """The marker of a kernel family, as an input of the jobs that run its kernels."""
+    return ancient(f"results/kernels/{family}.txt")
+
+
+def kernel_params(wildcards):
+    """What the family's compile runs: the jobs' own params (a scenario, a case)."""
+    if wildcards.family == "core":
+        sc = next(
+            (s for s in SCENARIOS.values() if s.imu_study),
+            next(iter(SCENARIOS.values())),
+        )
+        track = sc.track_names[0]
+        return {
+            "propagate": lscen.propagate_params(sc, track),
+            "lincov": [lscen.lincov_params(sc, tracks=[track]), track],
+        }
+    cases = list(AIDING_CASES.values())
+    with_mc = [c for c in cases if c["montecarlo"]["architectures"]]
+    return {"case": (with_mc or cases)[0]}
+
+
+rule compile_kernels:
+    output:
+        "results/kernels/{family}.txt",
+    log:
+        "results/logs/compile_kernels/{family}.log",
+    benchmark:
+        "results/benchmarks/compile_kernels/{family}.tsv"
+    wildcard_constraints:
+        family="|".join(lkernels.FAMILIES),
+    conda:
+        "../envs/lunarnav.yaml"
+    threads: 1
+    resources:
+        runtime=job_resource("compile_kernels", "runtime"),
+        mem_mb=job_resource("compile_kernels", "mem_mb"),
+        cpus_per_task=job_resource("compile_kernels", "cpus_per_task"),
+    params:
+        code=code_digest("compile_kernels.py"),
+        source=lsource.source_digest(),
+        run=kernel_params,
+    script:
+        "../scripts/compile_kernels.py"

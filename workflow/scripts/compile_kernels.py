@@ -1,0 +1,41 @@
+"""Rule ``compile_kernels``: one kernel family compiled into the package's numba cache -> a marker.
+
+Runs the jobs' own code on a short stretch of their inputs (:mod:`lunarnav.study.kernels`), so
+that the kernels they call are compiled once, on one core, before they start; the marker
+``results/kernels/{family}.txt`` names the source digest and the cache folder
+(:data:`lunarnav.core.jit.CACHE_DIR`).
+
+Outside Snakemake, with the rule's own params (:func:`_helpers.mock_snakemake`)::
+
+    python workflow/scripts/compile_kernels.py family=aiding
+"""
+
+import _helpers
+
+snakemake = _helpers.prepare(globals(), "compile_kernels")
+
+import time  # noqa: E402
+
+from lunarnav.core import jit  # noqa: E402
+from lunarnav.io.netcdf import atomic_path  # noqa: E402
+from lunarnav.study import kernels  # noqa: E402
+
+
+def main(job):
+    log = _helpers.configure_logging(job)
+    family, p = job.wildcards.family, job.params.run
+    t0 = time.perf_counter()
+    if family == "core":
+        kernels.warm_core(p["propagate"], tuple(p["lincov"]))
+    else:
+        kernels.warm_aiding(p["case"])
+    dt = time.perf_counter() - t0
+    log.info("kernels %s compiled or loaded in %.1f s into %s", family, dt, jit.CACHE_DIR)
+    with atomic_path(job.output[0]) as tmp:
+        with open(tmp, "w") as f:
+            f.write(f"family: {family}\nsource_digest: {job.params.source}\ncache: {jit.CACHE_DIR}\n")
+    log.info("wrote %s", job.output[0])
+
+
+if __name__ == "__main__":
+    _helpers.run(main, snakemake)
