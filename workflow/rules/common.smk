@@ -359,3 +359,30 @@ def reference_files(wildcards, kind):
     if wildcards.scenario not in SITE_SCENARIOS or wildcards.scenario == ref:
         return []
     return site_files(kind, [ref]) if ref in SITE_SCENARIOS else []
+
+
+# ---- the kernel families (compile_kernels in kernels.smk): their markers, what each compile runs ----
+from lunarnav.core import source_digest as lsource
+from lunarnav.study import kernels as lkernels
+
+
+def kernel_marker(family):
+    """The marker of a kernel family, as an input of the jobs that run its kernels."""
+    return ancient(f"results/kernels/{family}.txt")
+
+
+def kernel_params(wildcards):
+    """What the family's compile runs: the jobs' own params (a scenario, a case)."""
+    if wildcards.family == "core":
+        sc = next(
+            (s for s in SCENARIOS.values() if s.imu_study),
+            next(iter(SCENARIOS.values())),
+        )
+        track = sc.track_names[0]
+        return {
+            "propagate": lscen.propagate_params(sc, track),
+            "lincov": [lscen.lincov_params(sc, tracks=[track]), track],
+        }
+    cases = list(AIDING_CASES.values())
+    with_mc = [c for c in cases if c["montecarlo"]["architectures"]]
+    return {"case": (with_mc or cases)[0]}
