@@ -372,17 +372,15 @@ def kernel_marker(family):
 
 
 def kernel_params(wildcards):
-    """What the family's compile runs: the jobs' own params (a scenario, a case)."""
+    """Whose inputs the family's compile runs on, by name (a scenario and track, a case): the
+    script resolves them from the config, so editing that scenario or case reruns no compile
+    (the kernels' argument types do not depend on its values)."""
     if wildcards.family == "core":
         sc = next(
             (s for s in SCENARIOS.values() if s.imu_study),
             next(iter(SCENARIOS.values())),
         )
-        track = sc.track_names[0]
-        return {
-            "propagate": lscen.propagate_params(sc, track),
-            "lincov": [lscen.lincov_params(sc, tracks=[track]), track],
-        }
+        return {"scenario": sc.name, "track": sc.track_names[0]}
     cases = list(AIDING_CASES.values())
     with_mc = [c for c in cases if c["montecarlo"]["architectures"]]
-    return {"case": (with_mc or cases)[0]}
+    return {"case": (with_mc or cases)[0]["name"]}

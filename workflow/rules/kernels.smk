@@ -13,6 +13,9 @@ rule compile_kernels:
         "results/benchmarks/compile_kernels/{family}.tsv"
     wildcard_constraints:
         family="|".join(lkernels.FAMILIES),
+    # first of the runnable jobs: the measured run started the aiding family 9 min in (the
+    # greedy scheduler's choice) and the covariance-only aiding jobs waited for it
+    priority: 10
     conda:
         "../envs/lunarnav.yaml"
     threads: 1

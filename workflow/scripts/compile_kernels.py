@@ -5,6 +5,9 @@ that the kernels they call are compiled once, on one core, before they start; th
 ``results/kernels/{family}.txt`` names the source digest and the cache folder
 (:data:`lunarnav.core.jit.CACHE_DIR`).
 
+The params name whose inputs (a scenario and track, an aiding case), resolved here from the
+config: editing that scenario or case changes no param and reruns no compile.
+
 Outside Snakemake, with the rule's own params (:func:`_helpers.mock_snakemake`)::
 
     python workflow/scripts/compile_kernels.py family=aiding
@@ -18,7 +21,9 @@ import time  # noqa: E402
 
 from lunarnav.core import jit  # noqa: E402
 from lunarnav.io.netcdf import atomic_path  # noqa: E402
+from lunarnav.study import aiding_config as acfg  # noqa: E402
 from lunarnav.study import kernels  # noqa: E402
+from lunarnav.study import scenario as lscen  # noqa: E402
 
 
 def main(job):
@@ -26,9 +31,11 @@ def main(job):
     family, p = job.wildcards.family, job.params.run
     t0 = time.perf_counter()
     if family == "core":
-        kernels.warm_core(p["propagate"], tuple(p["lincov"]))
+        sc = lscen.resolve_scenario(job.config, p["scenario"])
+        track = p["track"]
+        kernels.warm_core(lscen.propagate_params(sc, track), (lscen.lincov_params(sc, tracks=[track]), track))
     else:
-        kernels.warm_aiding(p["case"])
+        kernels.warm_aiding(acfg.resolve_cases(job.config)[p["case"]])
     dt = time.perf_counter() - t0
     log.info("kernels %s compiled or loaded in %.1f s into %s", family, dt, jit.CACHE_DIR)
     with atomic_path(job.output[0]) as tmp:

@@ -677,9 +677,10 @@ def measured_floor(rule, size):
 
 #: Peak memory [MiB] (VmHWM, the job's log) and CPU time [s] of a rule ``compile_kernels`` job
 #: per kernel family on a cold cache (lunarnav.study.kernels), measured on 2026-12-25 in the
-#: default run (the extended filter's compile dominates the aiding family).
-KERNELS_PEAK_MIB = {"core": 330.0, "aiding": 820.0}
-KERNELS_COMPILE_S = {"core": 40.0, "aiding": 120.0}
+#: default run (the extended filter's compile dominates the aiding family; CPU from the jobs' benchmark
+#: files, 11-22 s and 77-105 s over three cold compiles on a loaded machine).
+KERNELS_PEAK_MIB = {"core": 331.0, "aiding": 970.0}
+KERNELS_COMPILE_S = {"core": 20.0, "aiding": 100.0}
 
 
 def kernels_size(family):
