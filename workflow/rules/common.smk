@@ -369,18 +369,3 @@ from lunarnav.study import kernels as lkernels
 def kernel_marker(family):
     """The marker of a kernel family, as an input of the jobs that run its kernels."""
     return ancient(f"results/kernels/{family}.txt")
-
-
-def kernel_params(wildcards):
-    """Whose inputs the family's compile runs on, by name (a scenario and track, a case): the
-    script resolves them from the config, so editing that scenario or case reruns no compile
-    (the kernels' argument types do not depend on its values)."""
-    if wildcards.family == "core":
-        sc = next(
-            (s for s in SCENARIOS.values() if s.imu_study),
-            next(iter(SCENARIOS.values())),
-        )
-        return {"scenario": sc.name, "track": sc.track_names[0]}
-    cases = list(AIDING_CASES.values())
-    with_mc = [c for c in cases if c["montecarlo"]["architectures"]]
-    return {"case": (with_mc or cases)[0]["name"]}

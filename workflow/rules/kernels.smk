@@ -26,6 +26,5 @@ rule compile_kernels:
     params:
         code=code_digest("compile_kernels.py"),
         source=lsource.source_digest(),
-        run=kernel_params,
     script:
         "../scripts/compile_kernels.py"

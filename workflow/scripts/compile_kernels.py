@@ -5,8 +5,9 @@ that the kernels they call are compiled once, on one core, before they start; th
 ``results/kernels/{family}.txt`` names the source digest and the cache folder
 (:data:`lunarnav.core.jit.CACHE_DIR`).
 
-The params name whose inputs (a scenario and track, an aiding case), resolved here from the
-config: editing that scenario or case changes no param and reruns no compile.
+Whose inputs it runs on (a scenario and track, an aiding case) is chosen here from the config
+(:func:`lunarnav.study.kernels.core_inputs`, :func:`~lunarnav.study.kernels.aiding_inputs`),
+not passed as a param: no edit of the config reruns a compile, a changed source does.
 
 Outside Snakemake, with the rule's own params (:func:`_helpers.mock_snakemake`)::
 
@@ -21,21 +22,22 @@ import time  # noqa: E402
 
 from lunarnav.core import jit  # noqa: E402
 from lunarnav.io.netcdf import atomic_path  # noqa: E402
-from lunarnav.study import aiding_config as acfg  # noqa: E402
 from lunarnav.study import kernels  # noqa: E402
 from lunarnav.study import scenario as lscen  # noqa: E402
 
 
 def main(job):
     log = _helpers.configure_logging(job)
-    family, p = job.wildcards.family, job.params.run
+    family = job.wildcards.family
     t0 = time.perf_counter()
     if family == "core":
-        sc = lscen.resolve_scenario(job.config, p["scenario"])
-        track = p["track"]
+        sc, track = kernels.core_inputs(job.config)
+        log.info("core kernels on %s/%s", sc.name, track)
         kernels.warm_core(lscen.propagate_params(sc, track), (lscen.lincov_params(sc, tracks=[track]), track))
     else:
-        kernels.warm_aiding(acfg.resolve_cases(job.config)[p["case"]])
+        case = kernels.aiding_inputs(job.config)
+        log.info("aiding kernels on case %s", case["name"])
+        kernels.warm_aiding(case)
     dt = time.perf_counter() - t0
     log.info("kernels %s compiled or loaded in %.1f s into %s", family, dt, jit.CACHE_DIR)
     with atomic_path(job.output[0]) as tmp:

@@ -40,7 +40,16 @@ from lunarnav.study import replay as _replay
 from lunarnav.study import scenario as _scenario
 from lunarnav.study.run import batch as _batch
 
-__all__ = ["FAMILIES", "STRETCH_H", "MC_HISTORIES", "shortened", "warm_core", "warm_aiding"]
+__all__ = [
+    "FAMILIES",
+    "STRETCH_H",
+    "MC_HISTORIES",
+    "core_inputs",
+    "aiding_inputs",
+    "shortened",
+    "warm_core",
+    "warm_aiding",
+]
 
 #: The kernel families, each one job of rule ``compile_kernels``.
 FAMILIES = ("core", "aiding")
@@ -50,6 +59,24 @@ STRETCH_H = 0.05
 
 #: Histories of the aided Monte Carlo run on the stretch (two: the batched code path).
 MC_HISTORIES = 2
+
+
+def core_inputs(config):
+    """``(scenario, track name)`` the core family runs on: the first scenario of ``config`` with
+    an IMU study (else the first), its first track. Any would do: the kernels' argument types
+    do not depend on the scenario's values."""
+    names = list(config["scenarios"])
+    scenarios = [_scenario.resolve_scenario(config, n) for n in names]
+    sc = next((s for s in scenarios if s.imu_study), scenarios[0])
+    return sc, sc.track_names[0]
+
+
+def aiding_inputs(config):
+    """The resolved aiding case the aiding family runs on: the first with a Monte Carlo (its
+    extended filter is the longest compile), else the first."""
+    cases = list(_acfg.resolve_cases(config).values())
+    with_mc = [c for c in cases if c["montecarlo"]["architectures"]]
+    return (with_mc or cases)[0]
 
 
 def shortened(params, key="duration_h"):
