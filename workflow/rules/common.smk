@@ -241,6 +241,7 @@ def _job_size(name, wildcards, threads):
             runs,
             threads,
             terrain="terrain" in case,
+            smoother=bool(case["smoother"]),
         )
     if name == "sky":
         return lres.sky_size(
@@ -259,6 +260,7 @@ def _job_size(name, wildcards, threads):
             n * mc["histories"],
             threads,
             terrain="terrain" in case,
+            smoother=bool(case["smoother"]),
         )
     if name == "aiding_sensitivity":  # one covariance analysis per variant and the base
         case = AIDING_CASES[wildcards.case]
@@ -268,6 +270,7 @@ def _job_size(name, wildcards, threads):
             0,
             threads,
             terrain="terrain" in case,
+            smoother=bool(case["smoother"]),
         )
     if name in lres.REPORT_RULES:  # report jobs that load no numba
         return lres.job_size(name, next(iter(SCENARIOS.values())))

@@ -755,34 +755,44 @@ AIDING_ARCH_STEP_BYTES = 2500.0
 #: paper's imu+all Monte Carlo of 100 histories on the 6-h circle peaked at 1,170 MiB, 458 MiB
 #: above its covariance analyses; the observables job of the same 100 histories 654 MiB).
 AIDING_MC_HISTORY_STEP_BYTES = 300.0
+#: Resident bytes the RTS smoother (``aiding.smoother: true``) adds per covariance analysis and
+#: time step: its forward checkpoints and smoothed outputs. Measured (VmHWM, 2026-12-25) on the
+#: viper-like case, 7 analyses of 21,601 steps: 581.8 MiB without, 799.0 MiB with the smoother,
+#: 1,506 B per analysis and step; the three-day viper-multiday case (3 analyses of 194,401
+#: steps) peaked at about 3.0 GB with it, which the model without this term put at 1.8 GB.
+AIDING_SMOOTHER_STEP_BYTES = 2500.0
 
 
-def aiding_memory(scenario, architectures, mc_histories=0, terrain=False):
+def aiding_memory(scenario, architectures, mc_histories=0, terrain=False, smoother=False):
     """Peak memory of an aiding job [bytes]: :data:`BASE_MEMORY`, the analyses
-    (:data:`AIDING_ARCH_STEP_BYTES`), the Monte Carlo (:data:`AIDING_MC_HISTORY_STEP_BYTES`) and
-    the terrain (:data:`TERRAIN_MEMORY`). Against the exact peaks of the default run of
+    (:data:`AIDING_ARCH_STEP_BYTES`, and :data:`AIDING_SMOOTHER_STEP_BYTES` more each with
+    ``smoother``), the Monte Carlo (:data:`AIDING_MC_HISTORY_STEP_BYTES`) and the terrain
+    (:data:`TERRAIN_MEMORY`). Against the exact peaks of the default run of
     2026-12-24 every aiding, observables and sensitivity job's request is 1.2-1.9x its peak
     (it was 0.32x for the 100-history Monte Carlo, 0.52x for its observables)."""
     n = scenario.n_time
     return (
         BASE_MEMORY
-        + architectures * n * AIDING_ARCH_STEP_BYTES
+        + architectures * n * (AIDING_ARCH_STEP_BYTES + (AIDING_SMOOTHER_STEP_BYTES if smoother else 0.0))
         + mc_histories * n * AIDING_MC_HISTORY_STEP_BYTES
         + (TERRAIN_MEMORY if terrain else 0.0)
     )
 
 
-def aiding_size(scenario, architectures, mc_histories=0, threads=1, terrain=False):
+def aiding_size(scenario, architectures, mc_histories=0, threads=1, terrain=False, smoother=False):
     """One ``aiding`` job: ``architectures`` covariance analyses of one track and the
     Monte Carlo of ``mc_histories`` replayed histories (runs: histories x architectures);
-    ``terrain``: its sky geometry has terrain (:data:`TERRAIN_MEMORY`). Also the
+    ``terrain``: its sky geometry has terrain (:data:`TERRAIN_MEMORY`); ``smoother``: the RTS
+    smoother runs beside each analysis (about twice its cost again, config/extras.yaml: 3x the time in
+    all; :data:`AIDING_SMOOTHER_STEP_BYTES`). Also the
     ``observables`` job (the same histories' measurements) and ``aiding_sensitivity`` (one
     analysis per variant)."""
     steps = _steps(scenario)
-    seconds = architectures * steps * AIDING_STEP_S + mc_histories * steps * AIDING_MC_STEP_S / threads
+    analyses = architectures * (3.0 if smoother else 1.0)
+    seconds = analyses * steps * AIDING_STEP_S + mc_histories * steps * AIDING_MC_STEP_S / threads
     if terrain:
         seconds += 2.0 * TERRAIN_HOUR_S * scenario.duration_s / 3600.0  # the sources' and the Sun's masks
-    return _request(seconds, aiding_memory(scenario, architectures, mc_histories, terrain), threads)
+    return _request(seconds, aiding_memory(scenario, architectures, mc_histories, terrain, smoother), threads)
 
 
 #: Rule name -> size function of (scenario, **kwargs).
