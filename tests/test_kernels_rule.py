@@ -9,8 +9,7 @@ time: speed figures live in benchmarks/ (docs/workflow.md).
 
 import re
 
-import yaml
-from conftest import ROOT, make_workdir, snakemake
+from conftest import make_workdir, snakemake
 
 from lunarnav.core import jit
 from lunarnav.core.source_digest import source_digest
@@ -65,13 +64,3 @@ def test_the_compile_runs_on_a_short_stretch_of_the_jobs_own_inputs():
         size = resources.kernels_size(family)
         assert size["cpus_per_task"] == 1  # one core: the other runs jobs that compile nothing
         assert size["mem_mb"] >= resources.KERNELS_PEAK_MIB[family]
-
-
-def test_the_aiding_compile_runs_on_a_monte_carlo_case_and_on_none_without_cases():
-    # the shipped config: the case the aiding family compiles on has a Monte Carlo (the extended
-    # filter, the longest compile); a config without aiding cases (an aided sweep alone) gives
-    # None, and the job compiles nothing ahead instead of failing
-    shipped = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    case = kernels.aiding_inputs(shipped)
-    assert case["montecarlo"]["architectures"]
-    assert kernels.aiding_inputs(TINY) is None

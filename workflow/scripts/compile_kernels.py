@@ -36,11 +36,8 @@ def main(job):
         kernels.warm_core(lscen.propagate_params(sc, track), (lscen.lincov_params(sc, tracks=[track]), track))
     else:
         case = kernels.aiding_inputs(job.config)
-        if case is None:
-            log.info("no aiding case in the config: nothing compiled ahead (the jobs compile for themselves)")
-        else:
-            log.info("aiding kernels on case %s", case["name"])
-            kernels.warm_aiding(case)
+        log.info("aiding kernels on case %s", case["name"])
+        kernels.warm_aiding(case)
     dt = time.perf_counter() - t0
     log.info("kernels %s compiled or loaded in %.1f s into %s", family, dt, jit.CACHE_DIR)
     with atomic_path(job.output[0]) as tmp:

@@ -73,11 +73,10 @@ def core_inputs(config):
 
 def aiding_inputs(config):
     """The resolved aiding case the aiding family runs on: the first with a Monte Carlo (its
-    extended filter is the longest compile), else the first; None if the config has no aiding
-    case (an aided sweep alone: its points compile for themselves)."""
+    extended filter is the longest compile), else the first."""
     cases = list(_acfg.resolve_cases(config).values())
     with_mc = [c for c in cases if c["montecarlo"]["architectures"]]
-    return (with_mc or cases or [None])[0]
+    return (with_mc or cases)[0]
 
 
 def shortened(params, key="duration_h"):
