@@ -213,8 +213,6 @@ def all_outputs():
 
 
 def _job_size(name, wildcards, threads):
-    if name == "compile_kernels":
-        return lres.kernels_size(wildcards.family)
     if name == "propagate":
         n = int(wildcards.stop) - int(wildcards.first)
         return lres.propagate_size(scenario(wildcards), n, threads)
@@ -362,13 +360,3 @@ def reference_files(wildcards, kind):
     if wildcards.scenario not in SITE_SCENARIOS or wildcards.scenario == ref:
         return []
     return site_files(kind, [ref]) if ref in SITE_SCENARIOS else []
-
-
-# ---- the kernel families (compile_kernels in kernels.smk): their markers, what each compile runs ----
-from lunarnav.core import source_digest as lsource
-from lunarnav.study import kernels as lkernels
-
-
-def kernel_marker(family):
-    """The marker of a kernel family, as an input of the jobs that run its kernels."""
-    return ancient(f"results/kernels/{family}.txt")

@@ -5,7 +5,6 @@
 rule propagate:
     input:
         track="results/tracks/{scenario}/{track}.nc",
-        kernels=kernel_marker("core"),
     output:
         "results/runs/{scenario}/{track}/batch{first}-{stop}.nc",
     log:

@@ -16,13 +16,6 @@ SWEEP_OUTPUTS = lsweeps.output_files(SWEEPS)
 # One grid point on every track of the sweep: LinCov sigmas or the Monte Carlo errors.
 # Single-threaded, so --cores 2 runs two points at once.
 rule sweep_point:
-    input:
-        # LinCov points: the core kernels; aided points: the aiding family's too
-        kernels=lambda w: [
-            kernel_marker(f)
-            for f in ("core", "aiding")
-            if f == "core" or SWEEPS[w.sweep].method == "aiding"
-        ],
     output:
         "results/sweeps/{sweep}/points/{point}.nc",
     log:

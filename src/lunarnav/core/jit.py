@@ -7,8 +7,7 @@ a kernel of ``lunarnav.aiding.montecarlo`` that inlines an observation kernel of
 ``lunarnav.aiding.models`` kept running the old observation code after only that module
 changed (measured 2026-12-24 on an editable install: a new measurement type made the cached
 extended filter divide by zero; clearing the cache fixed it). So the cache lives in a folder
-named after a SHA-256 of every ``.py`` file of the package
-(:func:`lunarnav.core.source_digest.source_digest`, about 10 ms to compute): a
+named after a SHA-256 of every ``.py`` file of the package (about 10 ms to compute): a
 changed source, anywhere, is a new folder and a fresh compile, and a cached kernel never
 outlives the code it was built from.
 
@@ -20,18 +19,27 @@ package's cached kernels in the same process are then kept under the same folder
 location, not a behaviour, changes for them).
 """
 
+import hashlib
 import os
 import shutil
 from pathlib import Path
 
 import numba
 
-from lunarnav.core.source_digest import PACKAGE as _PACKAGE
-from lunarnav.core.source_digest import source_digest
-
 __all__ = ["CACHE_DIR", "njit", "source_digest"]
 
+_PACKAGE = Path(__file__).resolve().parents[1]
 _PREFIX = "numba-"
+
+
+def source_digest(root=_PACKAGE):
+    """SHA-256 (hex) of the relative path and bytes of every ``.py`` file under ``root``."""
+    h = hashlib.sha256()
+    for f in sorted(Path(root).rglob("*.py")):
+        h.update(f.relative_to(root).as_posix().encode())
+        h.update(b"\0")
+        h.update(f.read_bytes())
+    return h.hexdigest()
 
 
 def _writable(folder):

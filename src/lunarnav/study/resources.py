@@ -110,8 +110,6 @@ __all__ = [
     "MEASURED_PEAK_MIB",
     "aiding_memory",
     "REPORT_RULES",
-    "KERNELS_PEAK_MIB",
-    "kernels_size",
     "tracks_size",
     "noise_size",
     "figures_size",
@@ -673,21 +671,6 @@ def measured_floor(rule, size):
     if peak is None:
         return size
     return {**size, "mem_mb": max(size["mem_mb"], int(math.ceil(FLOOR_HEADROOM * peak)))}
-
-
-#: Peak memory [MiB] (VmHWM, the job's log) and CPU time [s] of a rule ``compile_kernels`` job
-#: per kernel family on a cold cache (lunarnav.study.kernels), measured on 2026-12-25 in the
-#: default run (the extended filter's compile dominates the aiding family; CPU from the jobs' benchmark
-#: files, 11-22 s and 77-105 s over three cold compiles on a loaded machine).
-KERNELS_PEAK_MIB = {"core": 331.0, "aiding": 970.0}
-KERNELS_COMPILE_S = {"core": 20.0, "aiding": 100.0}
-
-
-def kernels_size(family):
-    """One ``compile_kernels`` job: the measured compile of its family, with a measured floor."""
-    return _request(
-        SAFETY * KERNELS_COMPILE_S[family], int(math.ceil(FLOOR_HEADROOM * KERNELS_PEAK_MIB[family])) * 2**20
-    )
 
 
 #: The report rules whose code loads no numba (:func:`report_size`).
