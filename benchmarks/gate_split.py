@@ -1,12 +1,14 @@
 """The beacon outlier rejection rate of ``chelmins-2009-faults`` split row by row: outliers,
 the gate's false alarms and lock-out rows (``lunarnav.aiding.filter.gate``, module docstring).
 
-Run ``PYTHONPATH=src python benchmarks/gate_split.py [histories]`` (default 100, about 5 min).
+Run ``PYTHONPATH=src python benchmarks/gate_split.py [histories [range_update]]`` (default 100,
+about 5 min; ``range_update`` default the case's, ``linear`` or ``second-order``).
 The case of ``config/extras.yaml`` (its ``imu+all`` Monte Carlo on ``circle-chelmins``, extended
-filter, ``p_false`` 0.01, ``recover_after`` 10) runs twice, with the beacon's outliers alone and
-fault-free; each history's row statuses are read as the filter leaves them (a wrapper around
-``lunarnav.aiding.montecarlo.runner._run_history``: the runner keeps only the counts), an
-outlier row is one whose measurement differs between the two runs (same streams), and
+filter with the second-order range rows, ``p_false`` 0.01, ``recover_after`` 10) runs twice, with
+the beacon's outliers alone and fault-free; each history's row statuses are read as the filter
+leaves them (a wrapper around ``lunarnav.aiding.montecarlo.runner._run_history``: the runner
+keeps only the counts), an outlier row is one whose measurement differs between the two runs
+(same streams), and
 :func:`lunarnav.aiding.filter.gate.lockout_rows` marks the lock-out rows. Printed: the rates
 with and without the lock-out rows, from several start times, against the chi-square
 prediction ``rate + (1 - rate) p_false`` and its 99.73 % binomial band. Not part of the test
@@ -54,10 +56,11 @@ def main():
     )  # fmt: skip
     outliers = [f for f in acfg.case_faults(p, res[ARCH].sources) if f.kind == "outlier"]
     p_false, n = acfg.case_gate(p), acfg.case_recovery(p)
+    update = sys.argv[2] if len(sys.argv) > 2 else p["montecarlo"]["range_update"]
     common = dict(
         clock=clock, vertical=sc.vertical, n_threads=1, rover=acfg.architecture_rover(p, ARCH, track),
         gains=acfg.FILTERS[p["montecarlo"]["filter"]], iterations=p["montecarlo"]["iterations"],
-        gate=p_false, recover_after=n,
+        gate=p_false, recover_after=n, range_update=update,
     )  # fmt: skip
     seen, plain = [], runner._run_history
 

@@ -431,7 +431,15 @@ aiding:
         relay: {bias_m: 0, bias_model: constant, interval_s: 1}
         beacon: {min_range_m: 0}
       architectures: [imu, imu+constellation, imu+all]
-      montecarlo: {histories: 100, architectures: [imu+all], tracks: [circle-chelmins]}
+      # range_update: the modified truncated second-order filter's range rows (Gelb 1974, Applied
+      # Optimal Estimation, sec. 6.1), the textbook filter for the 1-km beacon under the 100-m
+      # prior: its linearised row misses |e_perp|^2 / 2 rho, which the gate took for faults
+      # (docs/aiding.md, the innovation gate) -- a filter design choice, not a tuning.
+      montecarlo:
+        histories: 100
+        architectures: [imu+all]
+        tracks: [circle-chelmins]
+        range_update: second-order
       gate: {p_false: 0.01, recover_after: 10}
       faults:
         - {kind: step, target: relay1, start_s: 600, size: 50}

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from lunarnav.aiding import montecarlo
 from lunarnav.aiding.models import measurements, sources
 from lunarnav.aiding.trades import trades
 from lunarnav.core import tracks
@@ -91,6 +92,7 @@ def test_schema_mode_lists_match_their_homes():
     """Names the schema lists (for its defaults and enums) are the code's own lists."""
     assert C.aiding_defaults()["architectures"] == list(trades.ARCHITECTURES)
     assert C.schema_node("aiding", "initial")["enum"] == list(acfg.INITIAL_MODES)
+    assert tuple(C.schema_node("aiding", "montecarlo", "range_update")["enum"]) == montecarlo.RANGE_UPDATES
     assert C.schema_node("sky", "month_sites", "[]")["enum"] == list(tracks.SITES)
     assert C.schema_node("sky", "sources", "*", "station")["enum"] == list(sky.DSN_STATIONS)
     assert tuple(C.schema_node("sky", "sources", "*", "propagator")["enum"]) == tuple(relay.PROPAGATORS)

@@ -1148,11 +1148,23 @@ $defs:
           default: 0.0
     montecarlo:
       description: >-
-        a mapping with keys histories, architectures, tracks, filter, iterations (the aided
-        Monte Carlo)
+        a mapping with keys histories, architectures, tracks, filter, iterations, range_update
+        (the aided Monte Carlo)
       type: object
       additionalProperties: false
       properties:
+        range_update:
+          description: >-
+            one of linear, second-order (filter extended: the update of the range rows -- beacon,
+            relay, DSN ranges and pseudoranges; linear: the EKF's first-order row; second-order:
+            the modified truncated second-order filter, Gelb 1974, Applied Optimal Estimation,
+            sec. 6.1, whose range Hessian (I - u u^T) / rho adds tr(H_xx P) / 2 to the predicted
+            range and tr(H_xx P H_xx P) / 2 to the innovation variance of the gate and the
+            update: the |e_perp|^2 / 2 rho a near-field beacon's linearised row misses; the
+            linearised filter shares the covariance analysis' gains and takes linear only;
+            lunarnav.aiding.montecarlo.RANGE_UPDATES)
+          enum: [linear, second-order]
+          default: linear
         iterations:
           description: >-
             an integer in [0, 20] (filter extended: relinearisations of the extended filter's update

@@ -89,6 +89,7 @@ def main(job):
                 rover=acfg.architecture_rover(p, a, track),
                 gains=gains,
                 iterations=p["montecarlo"]["iterations"],
+                range_update=p["montecarlo"]["range_update"],
                 recover_after=acfg.case_recovery(p),
             )
             mc[a] = montecarlo.montecarlo(

@@ -22,6 +22,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from lunarnav.aiding import montecarlo as _montecarlo
 from lunarnav.aiding.models import faults as _faults
 from lunarnav.aiding.models import measurements as _meas
 from lunarnav.aiding.models import rover as _rover
@@ -314,6 +315,17 @@ def _check(c, where, scen):
     _integer(f"{where}.montecarlo.iterations", mc["iterations"], "montecarlo", "iterations")
     if mc["filter"] not in FILTERS:
         fail(f"{where}.montecarlo.filter", f"must be one of {', '.join(FILTERS)}, got {mc['filter']!r}")
+    if mc["range_update"] not in _montecarlo.RANGE_UPDATES:
+        fail(
+            f"{where}.montecarlo.range_update",
+            f"must be one of {', '.join(_montecarlo.RANGE_UPDATES)}, got {mc['range_update']!r}",
+        )
+    if mc["range_update"] != "linear" and mc["filter"] != "extended":
+        fail(
+            f"{where}.montecarlo.range_update",
+            f"{mc['range_update']} is the extended filter's (the linearised filter shares the "
+            "covariance analysis' gains): give filter: extended or range_update: linear",
+        )
     mc_ok = [x for x in c["architectures"] if is_montecarlo_architecture(x)]
     for a in mc["architectures"]:
         if a not in mc_ok:

@@ -61,7 +61,9 @@ __all__ = [
     "is_relative",
     "relative_position_value",
     "relative_reference_jacobian",
+    "is_range",
     "range_rate_value",
+    "range_second_order",
     "range_value",
     "star_attitude_value",
     "state_dependent_entries",
@@ -96,6 +98,43 @@ def range_value(r, v, C, rs, vs, hn):
         for a in range(3, 9):
             hn[a] = 0.0
     return rho
+
+
+@njit(cache=True, inline="always")
+def is_range(ty):
+    """Whether rows of type ``ty`` are a range to a point (``range``, ``pseudorange``: beacon,
+    relay, DSN), the rows :func:`range_second_order` corrects."""
+    return ty == _RANGE or ty == _PSEUDORANGE
+
+
+@njit(cache=True, inline="always")
+def range_second_order(r, rs, P):
+    """The modified truncated second-order filter's terms of a range row (Gelb 1974, *Applied
+    Optimal Estimation*, sec. 6.1): the range's Hessian on the position error,
+    ``H_xx = (I - u u^T) / rho`` (``u = (rs - r) / rho``, :func:`range_value`), against the
+    position block ``P_rr = P[0:3, 0:3]`` [m^2] of the covariance.
+
+    Returns ``b = tr(H_xx P_rr) / 2`` [m], the mean the linearised row misses
+    (``E rho(r - dr) = rho(r) + b`` to second order: the error across the line of sight
+    lengthens the range by ``|e_perp|^2 / 2 rho``), and ``c = tr(H_xx P_rr H_xx P_rr) / 2``
+    [m^2], its variance added to the innovation's ``S`` (for a Gaussian ``dr``).
+    """
+    s0, s1, s2 = rs[0] - r[0], rs[1] - r[1], rs[2] - r[2]
+    rho = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
+    u0, u1, u2 = s0 / rho, s1 / rho, s2 / rho
+    # with M = I - u u^T (a projector) and w = P_rr u: tr(M P) = tr P - u . w and
+    # tr(M P M P) = tr(P^2) - 2 |w|^2 + (u . w)^2
+    w0 = P[0, 0] * u0 + P[0, 1] * u1 + P[0, 2] * u2
+    w1 = P[1, 0] * u0 + P[1, 1] * u1 + P[1, 2] * u2
+    w2 = P[2, 0] * u0 + P[2, 1] * u1 + P[2, 2] * u2
+    uw = u0 * w0 + u1 * w1 + u2 * w2
+    pp = 0.0
+    for i in range(3):
+        for j in range(3):
+            pp += P[i, j] * P[j, i]
+    b = (P[0, 0] + P[1, 1] + P[2, 2] - uw) / rho
+    c = (pp - 2.0 * (w0 * w0 + w1 * w1 + w2 * w2) + uw * uw) / (rho * rho)
+    return 0.5 * b, 0.5 * c
 
 
 @njit(cache=True, inline="always")

@@ -7,6 +7,13 @@ covariance analysis' matrices (:mod:`lunarnav.aiding.filter._kalman`), and at ea
 evaluates the row's function and Jacobian at its navigated state
 (:mod:`lunarnav.aiding.models._observation_kernels`), updates (Joseph form; the state-dependent rows
 iterated, :func:`lunarnav.aiding.montecarlo._closed_loop.iterated_update`) and feeds the estimate back.
+With ``Constants.second_order`` (``range_update="second-order"``,
+:data:`lunarnav.aiding.montecarlo.runner.RANGE_UPDATES`) its range rows are the modified truncated
+second-order filter's (Gelb 1974, *Applied Optimal Estimation*, sec. 6.1): ``tr(H_xx P) / 2``
+added to the predicted range and ``tr(H_xx P H_xx P) / 2`` to the innovation variance of the
+gate and the update (:func:`lunarnav.aiding.models._observation_kernels.range_second_order`), the
+range and its Jacobian taken at the epoch's current estimate ``r - x`` (Gelb's expansion point:
+the rows before it in the epoch may have moved the estimate by the prior's size).
 Its twin with the covariance analysis' shared gains is :mod:`lunarnav.aiding.montecarlo._gain_filter`;
 what both do to the navigation state is :mod:`lunarnav.aiding.montecarlo._closed_loop`.
 """
@@ -57,6 +64,7 @@ def extended_history(
         dyn.dt,
     )
     gm, omega, n_iter, nominal = const.gm, const.omega, const.iterations, const.nominal
+    second = const.second_order
     n_steps = dth.shape[0]
     d = P0.shape[0]
     P = P0.copy()
@@ -121,31 +129,47 @@ def extended_history(
                     status[mi] = st
                     mi += 1
                     continue
-                # innovation at the navigated state: y = h(nav) + (augmented estimates) - z
                 vr = m_val[mi]
-                y = _loop.predict(
-                    m_type[mi], r, v, C, r_src[mi], v_src[mi], pr, pC, (k - kc) * dt, hn, vr, no_h
-                )
-                if _obs.state_dependent_entries(m_type[mi]):
-                    for e in range(vrow.shape[0]):
-                        vrow[e] = vr[e]
-                    _obs.augmented_entries(m_type[mi], y, m_idx[mi], vrow, est, hn, nominal)
-                    vr = vrow
-                y = _loop.augmented_prediction(y, m_idx[mi], vr, est) - z[mi]
-                hx = _loop.partial_prediction(hn, _kalman.nav_width(hn), x, m_idx[mi], vr)
-                res = _obs.wrap(m_type[mi], y - hx)  # angles: to (-pi, pi]
+                Rm = m_R[mi]
+                if second and _obs.is_range(m_type[mi]):
+                    # the modified truncated second-order filter's range row (Gelb 1974, sec. 6.1),
+                    # expanded about the epoch's current estimate r - x: its range and Jacobian
+                    # there, tr(H_xx P) / 2 on the prediction and tr(H_xx P H_xx P) / 2 on S
+                    rx = iw[5]
+                    for a in range(3):
+                        rx[a] = r[a] - x[a]
+                    y = _obs.evaluate(m_type[mi], rx, v, C, r_src[mi], v_src[mi], hn)
+                    y = _loop.augmented_prediction(y, m_idx[mi], vr, est) - z[mi]
+                    hx = _loop.partial_prediction(hn, _kalman.nav_width(hn), x, m_idx[mi], vr)
+                    hx -= hn[0] * x[0] + hn[1] * x[1] + hn[2] * x[2]  # the position: in y already
+                    b2, c2 = _obs.range_second_order(rx, r_src[mi], P)
+                    res = y - hx + b2
+                    Rm += c2
+                else:
+                    # innovation at the navigated state: y = h(nav) + (augmented estimates) - z
+                    y = _loop.predict(
+                        m_type[mi], r, v, C, r_src[mi], v_src[mi], pr, pC, (k - kc) * dt, hn, vr, no_h
+                    )
+                    if _obs.state_dependent_entries(m_type[mi]):
+                        for e in range(vrow.shape[0]):
+                            vrow[e] = vr[e]
+                        _obs.augmented_entries(m_type[mi], y, m_idx[mi], vrow, est, hn, nominal)
+                        vr = vrow
+                    y = _loop.augmented_prediction(y, m_idx[mi], vr, est) - z[mi]
+                    hx = _loop.partial_prediction(hn, _kalman.nav_width(hn), x, m_idx[mi], vr)
+                    res = _obs.wrap(m_type[mi], y - hx)  # angles: to (-pi, pi]
                 # ---- the innovation gate (lunarnav.aiding.filter.gate): a rejected row is skipped
                 if thr > 0.0:
-                    rej = _gate.rejects(res, thr, P, hn, m_idx[mi], vr, m_R[mi], PhT, live)
+                    rej = _gate.rejects(res, thr, P, hn, m_idx[mi], vr, Rm, PhT, live)
                     act = _gate.after_test(g, rej, rbook, recover, 0)
                     if act == 1:
                         status[mi] = _gate.REJECTED
                         mi += 1
                         continue
                     if act >= 2:  # re-admitted: the covariance inflated to the row's NIS
-                        _gate.inflate(P, res, hn, m_idx[mi], vr, m_R[mi], PhT, live, act == 3)
+                        _gate.inflate(P, res, hn, m_idx[mi], vr, Rm, PhT, live, act == 3)
                 status[mi] = _gate.ACCEPTED
-                _kalman.joseph_update(P, hn, m_idx[mi], vr, m_R[mi], PhT, K, Mh, live)
+                _kalman.joseph_update(P, hn, m_idx[mi], vr, Rm, PhT, K, Mh, live)
                 for i in range(d):
                     x[i] += K[i] * res
                 mi += 1

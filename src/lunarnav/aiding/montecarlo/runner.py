@@ -141,6 +141,7 @@ __all__ = [
     "ENTRY_MODES",
     "GAIN_MODES",
     "ITERATIONS",
+    "RANGE_UPDATES",
     "AidedSolution",
     "MonteCarlo",
     "Observables",
@@ -178,16 +179,25 @@ GAIN_MODES = ("own", "covariance")
 #: * ``Constants``: ``gm`` [m^3/s^2], ``omega`` [rad/s], ``radius`` [m], ``surface`` (bool),
 #:   ``iterations`` (int: relinearisations of the extended filter's state-dependent rows,
 #:   :data:`ITERATIONS`), ``nominal`` (bool: their augmented entries at the reference trajectory,
-#:   :data:`ENTRY_MODES`).
+#:   :data:`ENTRY_MODES`), ``second_order`` (bool: the range rows' second-order update,
+#:   :data:`RANGE_UPDATES`).
 Truth = namedtuple("Truth", "r_true v_true Cni dec C_ib")
 Sensor = namedtuple("Sensor", "Mg Ma gm_off")
 Bookkeeping = namedtuple("Bookkeeping", "fb_sign resets clone_steps clone0")
-Constants = namedtuple("Constants", "gm omega radius surface iterations nominal")
+Constants = namedtuple("Constants", "gm omega radius surface iterations nominal second_order")
 #: Where the extended filter evaluates the augmented entries of its state-dependent rows (the
 #: odometer's scale-factor entry ``v_bx``): ``nominal``, the schedule's value on the reference
 #: trajectory (the drive's nominal speed), or ``navigated``, at the (iterated) navigated
 #: state. ``nominal`` is unbiased where ``navigated`` is not (module docstring).
 ENTRY_MODES = ("nominal", "navigated")
+#: How the extended filter updates its range rows (``range``, ``pseudorange``: beacon, relay,
+#: DSN; ``montecarlo(..., range_update=...)``): ``linear``, the EKF's first-order row; ``second-order``,
+#: the modified truncated second-order filter's (Gelb 1974, *Applied Optimal Estimation*, sec. 6.1)
+#: -- the range's Hessian ``(I - u u^T) / rho`` adds ``tr(H_xx P) / 2`` to the predicted range and
+#: ``tr(H_xx P H_xx P) / 2`` to the innovation variance of the gate and the update, the
+#: ``|e_perp|^2 / 2 rho`` a near-field source's linearised row misses
+#: (:func:`lunarnav.aiding.models._observation_kernels.range_second_order`, docs/aiding.md).
+RANGE_UPDATES = ("linear", "second-order")
 #: Default relinearisations of the extended filter's update on rows whose Jacobian depends on
 #: the state (the odometer's ``(1 + s) v_bx``): the iterated EKF (Bell & Cathey 1993); 0 is the
 #: plain EKF update.
@@ -459,10 +469,14 @@ def _relative_truth(truth, rows, dt, z):
 
 def _prepare(
     cov, track, model, sources, vertical, iterations=ITERATIONS, entries="nominal", faults=(), gate=0.0,
-    recover_after=0,
+    recover_after=0, range_update="linear",
 ):  # fmt: skip
     if entries not in ENTRY_MODES:
         raise ValueError(f"montecarlo: entries must be one of {', '.join(ENTRY_MODES)}, got {entries!r}")
+    if range_update not in RANGE_UPDATES:
+        raise ValueError(
+            f"montecarlo: range_update must be one of {', '.join(RANGE_UPDATES)}, got {range_update!r}"
+        )
     model = _imu.resolve_imu(model)
     sched = cov.schedule
     st = sched.states
@@ -493,6 +507,7 @@ def _prepare(
             vertical == "surface",
             _iterations(iterations),
             entries == "nominal",
+            range_update == "second-order",
         ),
         cov.P0,
         _factor(cov.P0[0:3, 0:3]),
@@ -685,13 +700,19 @@ def _run_history(
     )
 
 
-def _shared_gains(cov, gains):
+def _shared_gains(cov, gains, range_update="linear"):
     """``(gains, S)`` of the covariance analysis for gains mode ``covariance`` (``S`` the
-    rows' innovation variance, :func:`lunarnav.aiding.filter.gate.innovation_variance`), None for ``own``."""
+    rows' innovation variance, :func:`lunarnav.aiding.filter.gate.innovation_variance`), None for ``own``;
+    ``range_update`` other than ``linear`` is the extended filter's only."""
     if gains not in GAIN_MODES:
         raise ValueError(f"montecarlo: gains must be one of {', '.join(GAIN_MODES)}, got {gains!r}")
     if gains == "own":
         return None
+    if range_update != "linear":
+        raise ValueError(
+            f"montecarlo: range_update={range_update!r} needs gains='own' (the extended filter; the "
+            "linearised filter shares the covariance analysis' gains)"
+        )
     if cov.gains is None:
         raise ValueError(
             "montecarlo: gains='covariance' needs the covariance analysis' gains "
@@ -705,7 +726,7 @@ def _shared_gains(cov, gains):
 
 def filter_history(
     cov, track, model, sources, dtheta, dv, obs, initial_attitude, vertical="surface", gains="own",
-    iterations=ITERATIONS, entries="nominal", gate=0.0, recover_after=0,
+    iterations=ITERATIONS, entries="nominal", gate=0.0, recover_after=0, range_update="linear",
 ):  # fmt: skip
     """Run the aided filter on external IMU increments and observables (one history).
 
@@ -726,7 +747,7 @@ def filter_history(
     gains : str
         One of :data:`GAIN_MODES` (as for :func:`montecarlo`); with ``covariance`` the
         position covariance returned is the covariance analysis'.
-    iterations, entries, gate, recover_after : int, str, float, int
+    iterations, entries, gate, recover_after, range_update : int, str, float, int, str
         As for :func:`montecarlo` (the observables carry the measurement faults: their
         ``usable``; an IMU ``bias_jump`` must be in ``dtheta, dv`` already,
         :func:`lunarnav.aiding.models.faults.bias_jump_increments`).
@@ -735,10 +756,11 @@ def filter_history(
     -------
     AidedSolution
     """
-    shared = _shared_gains(cov, gains)
+    shared = _shared_gains(cov, gains, range_update)
     run = _prepare(
-        cov, track, model, sources, vertical, iterations, entries, gate=gate, recover_after=recover_after
-    )
+        cov, track, model, sources, vertical, iterations, entries, gate=gate, recover_after=recover_after,
+        range_update=range_update,
+    )  # fmt: skip
     sched = run.sched
     if obs.value.shape != sched.step.shape or not np.array_equal(obs.step, sched.step):
         raise ValueError(
@@ -792,6 +814,7 @@ def montecarlo(
     faults=(),
     gate=0.0,
     recover_after=0,
+    range_update="linear",
 ):
     """Closed-loop filter runs on IMU histories (Monte Carlo check of the covariance analysis).
 
@@ -867,18 +890,25 @@ def montecarlo(
         rows the gate rejects ``recover_after`` times in a row is re-admitted once (the
         extended filter's covariance inflated), excluded if it locks out again before it is
         validated; 0 (default): no recovery.
+    range_update : str
+        One of :data:`RANGE_UPDATES`: gains mode ``own``, the range rows' update -- ``linear``
+        (default, the EKF's) or ``second-order`` (the modified truncated second-order filter's,
+        Gelb 1974). Gains mode ``covariance`` shares the covariance analysis' gains and ``S``:
+        ``linear`` only.
 
     Returns
     -------
     MonteCarlo
     """
-    shared = _shared_gains(cov, gains)
+    shared = _shared_gains(cov, gains, range_update)
     if smooth and shared is None:
         raise ValueError("montecarlo: smooth=True needs gains='covariance' (the smoother gains are shared)")
     model = _imu.resolve_imu(model)
     clock = DEFAULT_CLOCK if clock is None else clock
     histories = np.atleast_1d(np.asarray(histories, np.int64))
-    run = _prepare(cov, track, model, sources, vertical, iterations, entries, faults, gate, recover_after)
+    run = _prepare(
+        cov, track, model, sources, vertical, iterations, entries, faults, gate, recover_after, range_update
+    )
     groups, group_of = gate_groups(run.sched, run.source_names)
     acc = np.zeros((histories.size, len(groups)), np.int64)
     rej = np.zeros((histories.size, len(groups)), np.int64)
