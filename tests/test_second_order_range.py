@@ -22,6 +22,7 @@ from scipy import stats
 from lunarnav.aiding.filter import covariance
 from lunarnav.aiding.filter import gate as G
 from lunarnav.aiding.models import _observation_kernels as K
+from lunarnav.aiding.models import faults as F
 from lunarnav.aiding.models import measurements as M
 from lunarnav.aiding.montecarlo import runner as mc_
 from lunarnav.core import tracks
@@ -159,3 +160,27 @@ def test_a_near_field_beacon_second_row_is_rejected_near_the_chi_square_rate():
     lo, hi = band.mean() - 4 * band.std(), band.mean() + 4 * band.std()
     assert max(lo, 0) <= sec <= hi, (sec, n, lo, hi)
     assert lin > 5 * hi, (lin, n)
+
+
+def test_the_lockout_count_splits_the_recoverys_rows_from_the_chi_square_tests():
+    # 30-sigma outliers on 1 % of every source's rows at p_false 0.01: a chance run of 9
+    # rejections has probability ~q^9 ~ 1e-16 per row, so no lock-out row at all, while the
+    # gate rejects ~2 %; a 50-m step on relay1 from 600 s: every row after it rejected, runs far
+    # longer than 9, so nearly all of relay1's rejections are lock-out rows (the false alarms
+    # before the step, ~1 % of its 60 rows, are not)
+    _tr, srcs, cov = _case()
+    out = _mc(
+        n=10,
+        gate=P_FALSE,
+        recover_after=10,
+        faults=[F.Fault("outlier", s.name, rate=0.01, size=30.0) for s in srcs],
+    )
+    assert out.gate_rejected.sum() > 0 and out.gate_lockout.sum() == 0
+    step = _mc(
+        n=10, gate=P_FALSE, recover_after=10, faults=[F.Fault("step", "relay1", start=600.0, size=50.0)]
+    )
+    r1 = step.gate_groups.index("relay1")
+    share = step.gate_lockout[:, r1].sum() / step.gate_rejected[:, r1].sum()
+    assert share > 0.95, share
+    plain = _mc(n=2, gate=P_FALSE, faults=[F.Fault("step", "relay1", start=600.0, size=50.0)])
+    assert plain.gate_lockout.sum() == 0  # no recovery: no lock-out to count

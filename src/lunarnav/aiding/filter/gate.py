@@ -107,8 +107,9 @@ RMS): fault-free gated with recovery 99.5 %, 51.6 m; ungated 99.8 %, 51.6 m; pla
 ungated 0 %, 57.6 km. Validation at ``10 n`` passes was out of reach of the test case's relays
 (60 rows every 10 s before their step: never validated, so re-admitted again and again); at
 ``REVALIDATE n = 2 n`` they are. The fault-tolerance table of that case (100 histories,
-``REVALIDATE = 2``): ``docs/aiding.md``; its beacon outliers at 1 % of the rows are rejected at
-2.23 % against the ``0.01 + 0.99 p_false = 1.99 %`` of the chi-square threshold.
+``REVALIDATE = 2``): ``docs/aiding.md``; its beacon outliers at 1 % of the rows were rejected at
+2.23 % against the ``0.01 + 0.99 p_false = 1.99 %`` of the chi-square threshold with the
+linear range rows (2.058 % with the second-order rows, below).
 
 Where that excess comes from, row by row (measured 2026-12-25, the same 100 histories, every
 beacon row's status; :func:`lockout_rows` splits the rejections, ``benchmarks/gate_split.py``):
@@ -130,8 +131,20 @@ iteration cannot, since the first row does not observe ``e_perp`` (toy: 41.0 % w
 iterations). What would is the second-order filter's range row (Gelb, *Applied Optimal
 Estimation*, 1974, sec. 6.1; Jazwinski 1970): the range's Hessian ``(I - u u^T) / rho``
 adds ``1/2 tr(H_xx P H_xx P) = s0^4 / (2 rho^2)`` (50 m^2 here) to ``R`` in ``S`` and the
-update, and ``1/2 tr(H_xx P)`` to the predicted range (toy: 3.1 % of second rows rejected);
-a change of the extended filter's kernel, not made here.
+update, and ``1/2 tr(H_xx P)`` to the predicted range (toy: 3.1 % of second rows rejected).
+
+That row is the extended filter's ``range_update: second-order``
+(:data:`lunarnav.aiding.montecarlo.RANGE_UPDATES`,
+:func:`lunarnav.aiding.models._observation_kernels.range_second_order`), expanded about the
+epoch's current estimate ``r - x`` (the relays' rows before it in the first epoch move the
+estimate by the prior's size; the terms at the navigated state alone left 38 of 100 second
+rows rejected, 2.210 %), and ``chelmins-2009-faults`` flies it. Measured 2026-12-25
+(``benchmarks/gate_split.py``, the same 100 histories): the beacon's outliers rejected at
+3,911 / 190,000 = 2.058 % (band 1.895-2.087 %: inside), 1,870 of the 1,872 outlier rows;
+27 lock-out rows in 3 histories (second row rejected in 4 of 100); without them 2.045 %.
+Fault-free 2,030 / 190,000 = 1.068 % (band 0.932-1.069 %: inside), 9 lock-out rows in one
+history (second row rejected in 1 of 100), 1.058 % from 60 s and 1.081 % from 600 s as before
+(the rows after the start are not near-field-limited).
 """
 
 import numpy as np

@@ -11,6 +11,10 @@ that fault alone in its truth: with the innovation gate at ``p_false``
   histories and the whole run (the false alarms of the clean part at ``p_false`` included); for
   an IMU fault (``bias_jump``, :data:`lunarnav.aiding.models.faults.IMU_KINDS`), which has no
   rows of its own and reaches every row through the navigation state, over every aiding row;
+* the share of those rejected rows rejected in a lock-out of the gate's recovery
+  (``recover_after``; :func:`lunarnav.aiding.filter.gate.lockout_rows`, ``MonteCarlo.gate_lockout``):
+  the rest are the chi-square test's own rejections, the fault's and the false alarms (0
+  without recovery);
 * the time back inside the NEES band after the fault's start [s], gated and ungated: from
   the start to the first output sample after the last one whose mean horizontal NEES is
   outside the two-sided 99.9 % chi-square band of :func:`lunarnav.aiding.montecarlo.nees_band`
@@ -40,7 +44,7 @@ class FaultTolerance:
     faults : tuple of lunarnav.aiding.models.faults.Fault
     p_false : float
     error_gated, error_ungated : [m]
-    rejection_rate : [1]
+    rejection_rate, lockout_share : [1]
     time_back_gated, time_back_ungated : [s]
     histories : int
     """
@@ -53,6 +57,7 @@ class FaultTolerance:
     time_back_gated: np.ndarray
     time_back_ungated: np.ndarray
     histories: int
+    lockout_share: np.ndarray | None = None
 
 
 def time_back_in_band(t, nees, start, level=NEES_LEVEL):
@@ -94,6 +99,7 @@ def fault_tolerance(cov, track, model, sources, master_seed, histories, faults, 
     err = np.zeros((2, n))
     back = np.zeros((2, n))
     rate = np.zeros(n)
+    lock = np.zeros(n)
     t = np.asarray(cov.t_cov, float)
     n_hist = np.atleast_1d(histories).size
     for i, f in enumerate(faults):
@@ -114,6 +120,7 @@ def fault_tolerance(cov, track, model, sources, master_seed, histories, faults, 
                     acc = mc.gate_accepted[:, grp].sum()
                     rej = mc.gate_rejected[:, grp].sum()
                     rate[i] = rej / (acc + rej) if acc + rej else np.nan
+                    lock[i] = mc.gate_lockout[:, grp].sum() / rej if rej else np.nan
                 else:
-                    rate[i] = np.nan
-    return FaultTolerance(faults, float(p_false), err[0], err[1], rate, back[0], back[1], n_hist)
+                    rate[i] = lock[i] = np.nan
+    return FaultTolerance(faults, float(p_false), err[0], err[1], rate, back[0], back[1], n_hist, lock)

@@ -242,6 +242,11 @@ class MonteCarlo:
     gate_accepted, gate_rejected : (n_hist, n_groups) int64 or None
         Rows each history's filter updated with and the innovation gate rejected, per group
         (:mod:`lunarnav.aiding.filter.gate`; without a gate every processed row is accepted).
+    gate_lockout : (n_hist, n_groups) int64 or None
+        Of the rejected rows, those rejected in a lock-out of the recovery
+        (:func:`lunarnav.aiding.filter.gate.lockout_rows`, per recovery group: a source's rows
+        of one type); the rest are the chi-square test's own rejections (faults, false
+        alarms). Zero without recovery (``recover_after`` 0).
     """
 
     history: np.ndarray
@@ -258,6 +263,7 @@ class MonteCarlo:
     gate_groups: tuple = ()
     gate_accepted: np.ndarray | None = None
     gate_rejected: np.ndarray | None = None
+    gate_lockout: np.ndarray | None = None
 
 
 @njit(cache=True, nogil=True)
@@ -912,6 +918,9 @@ def montecarlo(
     groups, group_of = gate_groups(run.sched, run.source_names)
     acc = np.zeros((histories.size, len(groups)), np.int64)
     rej = np.zeros((histories.size, len(groups)), np.int64)
+    lck = np.zeros((histories.size, len(groups)), np.int64)
+    # the recovery groups' rows in time order (lockout_rows reads each group's run of statuses)
+    rec_rows = [np.flatnonzero(run.group == g) for g in np.unique(run.group)] if run.recover > 0 else []
     dec = run.truth.dec
     n_hist = histories.size
     out_r = np.zeros((n_hist, dec.size, 3))
@@ -956,6 +965,11 @@ def montecarlo(
         )
         acc[i] = np.bincount(group_of[status == _gate.ACCEPTED], minlength=len(groups))
         rej[i] = np.bincount(group_of[status == _gate.REJECTED], minlength=len(groups))
+        if rec_rows:
+            lock = np.zeros(m, bool)
+            for rows in rec_rows:
+                lock[rows] = _gate.lockout_rows(status[rows], run.recover)
+            lck[i] = np.bincount(group_of[lock], minlength=len(groups))
         if smooth:
             _smoother.feedback_smooth(sg, res, run.truth.Cni[dec], out_r[i], out_v[i], out_sr[i], out_sv[i])
         if keep_observables:
@@ -1002,6 +1016,7 @@ def montecarlo(
         gate_groups=groups,
         gate_accepted=acc,
         gate_rejected=rej,
+        gate_lockout=lck,
     )
 
 
