@@ -184,6 +184,7 @@ def test_the_fault_tolerance_table_of_the_relay_step():
     band = 4 * np.sqrt(n_clean * 0.01 * 0.99) / (N_HIST * rows.sum())
     assert abs(tab.rejection_rate[0] - expected) <= band, (tab.rejection_rate[0], expected, band)
     assert tab.time_back_gated[0] == 0.0 and tab.time_back_ungated[0] == np.inf
+    assert tab.lockout_share[0] == 0.0  # no recovery (recover_after 0): no lock-out to count
 
 
 def test_zaru_and_iterated_odometer_rows_are_gated():
@@ -315,6 +316,8 @@ def test_workflow_case_with_faults_archives_the_counts_and_reports_the_table(tmp
     b = list(ds["mc_source"].values).index("beacon")
     rej = ds["mc_gate_rejected"].values[i, :, b]
     assert (rej > 0).all()  # every history's gate caught the beacon's step
+    # no recovery in this case: none of the rejections is a lock-out's
+    assert (ds["fault_lockout_share"].values[i][np.isfinite(ds["fault_lockout_share"].values[i])] == 0).all()
     assert ds["fault_error_gated"].values[i, 0] < ds["fault_error_ungated"].values[i, 0]
     # the covariance analysis' expectation: p_false of every row type's rows
     np.testing.assert_allclose(ds["gate_expected_rejections"].values[i], 0.01 * ds["gate_rows"].values[i])

@@ -389,6 +389,7 @@ FAULT_COLUMNS = {
     "error_gated_m": "fault_error_gated",
     "error_ungated_m": "fault_error_ungated",
     "rejection_rate": "fault_rejection_rate",
+    "lockout_share": "fault_lockout_share",
     "time_back_gated_s": "fault_time_back_gated",
     "time_back_ungated_s": "fault_time_back_ungated",
 }
@@ -427,7 +428,10 @@ def fault_tolerance_table(datasets):
                     "size": float(ds["fault_size"].values[j]),
                     "p_false": float(ds["gate_p_false"].values),
                 }
-                row.update({c: float(ds[v].values[i, j]) for c, v in FAULT_COLUMNS.items()})
+                # a product from before the lock-out count has no fault_lockout_share: NaN
+                row.update(
+                    {c: float(ds[v].values[i, j]) if v in ds else np.nan for c, v in FAULT_COLUMNS.items()}
+                )
                 rows.append(row)
     return pd.DataFrame(rows, columns=["track", "architecture", "fault", "kind", "target", "start_s", "size",
                                        "p_false", *FAULT_COLUMNS])  # fmt: skip
@@ -447,9 +451,11 @@ def fault_tolerance_markdown(df):
             "Each measurement fault alone in the Monte Carlo's truth (the filter not told), the same "
             f"histories with the chi-square innovation gate (false alarms p = {p:g} per row) and without: "
             "the horizontal RMS error from the fault's start on, the share of the target's rows the gate "
-            "rejected (an IMU bias jump, which has no rows of its own: of every row), and the time until "
-            "the mean NEES is back inside its 99.9 % band for good. Sizes in SI: sigmas (outlier), m, m/s "
-            "or rad (step; per s for a ramp), a fraction (scale), rad/s or m/s^2 (bias_jump).",
+            "rejected (an IMU bias jump, which has no rows of its own: of every row) and, of those, "
+            "the share rejected in a lock-out of the gate's recovery (the rest the chi-square test's "
+            "own), and the time until the mean NEES is back inside its 99.9 % band for good. Sizes in "
+            "SI: sigmas (outlier), m, m/s or rad (step; per s for a ramp), a fraction (scale), rad/s or "
+            "m/s^2 (bias_jump).",
             "",
             to_markdown(
                 df,
@@ -464,6 +470,7 @@ def fault_tolerance_markdown(df):
                     "error, gated (m)",
                     "error, ungated (m)",
                     "rejected",
+                    "in lock-outs",
                     "NEES back, gated (s)",
                     "NEES back, ungated (s)",
                 ],
@@ -473,6 +480,7 @@ def fault_tolerance_markdown(df):
                     "error_gated_m": lambda x: f"{x:.3g}",
                     "error_ungated_m": lambda x: f"{x:.3g}",
                     "rejection_rate": lambda x: f"{100 * x:.1f} %",
+                    "lockout_share": lambda x: f"{100 * x:.1f} %",
                     "time_back_gated_s": secs,
                     "time_back_ungated_s": secs,
                 },

@@ -9,7 +9,8 @@ product is unchanged:
   history's filter updated with and rows the gate rejected, per radio source or rover sensor;
 * the fault-tolerance table (architecture, fault) of
   ``lunarnav.aiding.montecarlo.fault_tolerance`` where the case has faults: the aided error
-  with and without the gate, the rejection rate, the time back inside the NEES band.
+  with and without the gate, the rejection rate and its share in lock-outs of the recovery, the
+  time back inside the NEES band.
 """
 
 from __future__ import annotations
@@ -48,6 +49,10 @@ FAULT_VARIABLES = {
         "filter without the innovation gate",
     ),
     "fault_rejection_rate": ("1", "share of the fault target's rows the innovation gate rejected"),
+    "fault_lockout_share": (
+        "1",
+        "share of the fault target's rejected rows rejected in a lock-out of the gate's recovery",
+    ),
     "fault_time_back_gated": (
         "s",
         "time from the fault's start until the mean horizontal NEES is back inside its 99.9 % "
@@ -160,6 +165,7 @@ def fault_variables(names, mc, p_false, tables=None, expected=None):
             ("fault_error_gated", "error_gated"),
             ("fault_error_ungated", "error_ungated"),
             ("fault_rejection_rate", "rejection_rate"),
+            ("fault_lockout_share", "lockout_share"),
             ("fault_time_back_gated", "time_back_gated"),
             ("fault_time_back_ungated", "time_back_ungated"),
         ):
