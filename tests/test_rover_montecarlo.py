@@ -9,11 +9,13 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import quad
 from scipy.stats import chi2
 
 from lunarnav.aiding.filter import covariance
 from lunarnav.aiding.models import _observation_kernels as K
 from lunarnav.aiding.models import rover as R
+from lunarnav.aiding.montecarlo import measurement_errors as me
 from lunarnav.aiding.montecarlo import runner as mc_
 from lunarnav.core import imu, tracks
 from lunarnav.core.constants import DEG, HOUR, OMEGA_MOON
@@ -316,12 +318,49 @@ def test_slip_bursts_are_truth_only_and_off_by_default():
     p = bursts.slip_active_fraction
     assert p == pytest.approx(-math.expm1(-6.0 * 60.0 / 3600.0))
     assert np.mean(shares) == pytest.approx(p, abs=4 * np.std(shares) / math.sqrt(40) + 0.01)
-    # the filter does not know them (same rows) unless asked: then R gains the mean square
+    # the filter does not know them (same rows) unless asked: then R gains the white noise of
+    # the bursts' power at zero frequency, S_0 / dt_odo per unit (f v)^2
     assert np.array_equal(covariance.covariance(tr, NAV, (), rover=bursts, decimate_s=60.0).schedule.R, sc.R)
     told = dataclasses.replace(bursts, odometer_slip_in_filter=True)
     R_told = covariance.covariance(tr, NAV, (), rover=told, decimate_s=60.0).schedule.R
-    np.testing.assert_allclose(R_told[odo], sc.R[odo] + (0.3 * sc.val[odo, 0]) ** 2 * p, rtol=1e-12)
+    white = bursts.slip_psd0 / bursts.odometer_interval
+    np.testing.assert_allclose(R_told[odo], sc.R[odo] + (0.3 * sc.val[odo, 0]) ** 2 * white, rtol=1e-12)
     assert np.array_equal(R_told[~odo], sc.R[~odo])
+
+
+def test_slip_psd0_matches_the_integrated_over_read_of_simulated_bursts():
+    """The filter's white stand-in has the bursts' variance of the over-read integrated over a
+    window: Var(int x dt) = int (L - |tau|) C(tau) dtau with C(tau) = q (exp(-lam |tau|) - q) for
+    |tau| < d (q = exp(-lam d)), here by quadrature, against 2,000 simulated truths; and S_0, the
+    integral of C, is ``slip_psd0``. Frequent bursts (lam d = 1/3), where overlaps matter and
+    S_0 = 11.5 s lies well below the compound-Poisson lam d^2 = 20 s, so both are tested."""
+    rv = R.RoverSensors(
+        sensors=("odometry",),
+        odometer_slip_rate=20.0 / HOUR,
+        odometer_slip_duration=60.0,
+        odometer_slip_fraction=1.0,
+    )
+    lam, d = rv.odometer_slip_rate, rv.odometer_slip_duration
+    q = math.exp(-lam * d)
+
+    def cov(tau):
+        return q * (math.exp(-lam * abs(tau)) - q)
+
+    s0 = 2.0 * quad(cov, 0.0, d)[0]
+    assert rv.slip_psd0 == pytest.approx(s0, rel=1e-9)
+    assert rv.slip_psd0 == pytest.approx(11.52, abs=0.01) and lam * d * d == pytest.approx(20.0)
+    T, n = 2.0 * HOUR, 2000
+    t = np.arange(0.0, T, 1.0)
+    window = t >= d  # stationary from one burst length on (starts are drawn on [0, T))
+    L = float(window.sum())
+    expected = 2.0 * quad(lambda tau: (L - tau) * cov(tau), 0.0, d)[0]
+    gen = np.random.default_rng(20261225)
+    sums = np.array([me.slip_bursts(rv, t, T, gen)[window].sum() for _ in range(n)])
+    sd = expected * math.sqrt(2.0 / (n - 1))  # the sample variance's spread, near-Gaussian sums
+    assert abs(np.var(sums, ddof=1) - expected) < 5 * sd
+    assert expected == pytest.approx(s0 * L, rel=2 * d / L)  # long windows: Var = S_0 L
+    # the mean square at a random time (the earlier stand-in) integrates to p L, far below
+    assert np.var(sums, ddof=1) > 20 * rv.slip_active_fraction * L
 
 
 def test_unknown_slip_bursts_make_the_filter_overconfident():

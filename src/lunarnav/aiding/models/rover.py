@@ -23,10 +23,16 @@ U = not verified, a placeholder):
     ground goes by). They are part of the Monte Carlo's *truth* only
     (:func:`lunarnav.aiding.montecarlo.measurement_errors.measurement_errors`): the covariance
     analysis and the filter assume white noise, a mis-modelled case, unless ``odometer_slip_in_filter``
-    inflates the odometer variance by the bursts' mean square at a random time,
-    ``(f v_bx)^2 (1 - exp(-rate duration))`` -- a white stand-in for a correlated, one-sided
-    error (its mean is not estimated), so still optimistic over long bursts (U: modelling
-    choices, no published burst statistics used).
+    inflates the odometer variance by the white noise of the same power at zero frequency:
+    ``(f v_bx)^2 S_0 / dt_odo``, with ``S_0`` the bursts' autocovariance integrated over all
+    lags (:attr:`RoverSensors.slip_psd0`; about ``rate duration^2``). Matching the spectrum at
+    zero frequency is what makes the integrated error -- the distance over-read over a leg,
+    the part that grows into position -- as large in the filter as in the truth (the
+    equivalent white noise of a correlated process, Maybeck 1979, Stochastic Models,
+    Estimation and Control vol. 1, sec. 4.11). The per-row variance is then larger than any
+    single row's error (the bursts are rare and long), and the bursts' mean ``f v p`` acts
+    as a scale factor the filter's ``odometer_scale_factor`` takes up (U: modelling choices,
+    no published burst statistics used).
 ``nhc``
     non-holonomic constraint: lateral and vertical body velocity zero while driving,
     0.05 m/s (V: WVU ``corenav``, Kilic et al., nonHolonomic.m, R = 0.05 as coded; whether
@@ -258,6 +264,22 @@ class RoverSensors:
             return 0.0
         return -math.expm1(-self.odometer_slip_rate * self.odometer_slip_duration)
 
+    @property
+    def slip_psd0(self):
+        """Two-sided spectral density at zero frequency of the slip indicator [s].
+
+        The indicator is 1 while at least one burst (Poisson starts of rate ``lam``, each
+        ``d`` long) is active. With ``q = exp(-lam d)`` the probability of no burst at a time,
+        its autocovariance at lag ``|tau| < d`` is ``q (exp(-lam |tau|) - q)`` and 0 beyond,
+        so the integral over all lags is ``2 q ((1 - q) / lam - d q)``; for rare bursts
+        (``lam d << 1``) it is ``lam d^2``, the compound-Poisson value.
+        """
+        if not self.slip_bursts:
+            return 0.0
+        lam, d = self.odometer_slip_rate, self.odometer_slip_duration
+        q = math.exp(-lam * d)
+        return 2.0 * q * (-math.expm1(-lam * d) / lam - d * q)
+
 
 def augmented_states(sensors, track=None):
     """The augmented states the sensors need: the odometer scale factor; the visual
@@ -409,7 +431,8 @@ def rover_rows(track, model, layout_names, sensors, K):
 
     s = sensors.sensors
     if "odometry" in s:
-        k = np.arange(0, n, _every(sensors.odometer_interval, dt, "odometry"))
+        every = _every(sensors.odometer_interval, dt, "odometry")
+        k = np.arange(0, n, every)
         idx = np.full((k.size, K), -1, np.int64)
         val = np.zeros((k.size, K))
         idx[:, 0] = names.index("odometer_scale_factor")
@@ -417,7 +440,7 @@ def rover_rows(track, model, layout_names, sensors, K):
         sig = sensors.odometer_sigma
         if sensors.odometer_slip_in_filter and sensors.slip_bursts:
             burst = sensors.odometer_slip_fraction * val[:, 0]
-            sig = np.sqrt(sig**2 + burst**2 * sensors.slip_active_fraction)
+            sig = np.sqrt(sig**2 + burst**2 * sensors.slip_psd0 / (every * dt))
         add(k, "odometer_speed", body_velocity_rows(k, 0), idx, val, sig)
     if "nhc" in s:
         k = np.arange(0, n, _every(sensors.nhc_interval, dt, "nhc"))
