@@ -812,8 +812,9 @@ $defs:
           x-unit: "1"
         odometer_slip_in_filter:
           description: >-
-            true or false (the filter's odometer variance gains the bursts' mean square; false:
-            the filter does not know them, a mis-modelled case) -- false
+            true or false (the filter's odometer variance gains the white noise of the bursts'
+            power at zero frequency, (f v)^2 S_0 / dt; false: the filter does not know them, a
+            mis-modelled case) -- false
           type: boolean
           default: false
         dem_sigma_m:

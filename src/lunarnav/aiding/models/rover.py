@@ -197,7 +197,8 @@ class RoverSensors:
     odometer_slip_fraction : float [-]
         Extra odometer speed error during a burst, as a fraction of the true speed.
     odometer_slip_in_filter : bool
-        The filter's odometer variance gains the bursts' mean square (else it does not know them).
+        The filter's odometer variance gains the white noise of the bursts' power at zero
+        frequency (module docstring; else it does not know them).
     dem_sigma : float [m]
         The DEM's stated vertical accuracy (module docstring).
     dem_interval : float [s]
