@@ -8,8 +8,10 @@ per site and stack::
 
 (CPU time, user + sys, of :func:`lunarnav.terrain.horizon.horizon_mask` after a warm-up
 that compiles or loads the numba cache; goal < 0.1 s per site). Then, unless ``--no-sky``,
-the default sources' sky of a 6-h 1-Hz track parked on and circling Connecting Ridge,
-smooth and with ``sky.terrain: {dem: south-pole}`` (masks every 100 m; goal: within 2x),
+the default sources' sky of a 6-h 1-Hz track parked on, circling (the paper's 15-km circle,
+940 masks) and driving out and back on Connecting Ridge (the draped traverse
+``traverse-connecting-ridge`` of ``config/extras.yaml``, :data:`lunarnav.terrain.drape.TRAVERSE`,
+47 masks), smooth and with ``sky.terrain: {dem: south-pole}`` (masks every 100 m; goal: within 2x),
 the masks split into near and far fields (:mod:`lunarnav.terrain.farfield`) and, before that
 split, a full mask at every mask point (``full_cpu_s``, ``full_ratio``); ``max_diff_deg`` is
 the largest difference of the two sets of masks' horizons::
@@ -44,13 +46,15 @@ site (15 km for LDEM_4, 400 m for the 200-m grid); ``near_set_km`` is the median
 which the mask toward the body is set. Where that range is within two cells the near
 horizon is not resolved and the line says ``unresolved``. Then the published-table rows
 (:func:`lunarnav.report.published_table.terrain_rows`).
-Timings are printed, never asserted; the machine may be shared.
+Timings are printed, never asserted; the machine may be shared (the load average is printed
+at the start and the end).
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import resource
 import time
 from pathlib import Path
@@ -65,7 +69,12 @@ from lunarnav.sky import terrain_masks
 from lunarnav.study import check, sky_config
 from lunarnav.study import scenario as lscen
 from lunarnav.study.terrain_anchors import STACK, terrain_shares
-from lunarnav.terrain import bundled, horizon
+from lunarnav.terrain import bundled, drape, horizon
+
+
+def _load():
+    one, five, fifteen = os.getloadavg()
+    print(f"# load average (1, 5, 15 min) {one:.2f} {five:.2f} {fifteen:.2f}")
 
 
 def _cpu():
@@ -92,9 +101,12 @@ def skies(epoch):
     cfg = sky_config.sky_config({})
     sources = sky_config.sky_sources(cfg)
     option = sky_config.sky_terrain(sky_config.sky_config({"sky": {"terrain": {"dem": "south-pole"}}}))
-    for name in ("static-connecting-ridge", "circle-connecting-ridge"):
-        spec = tracks.PRESETS[name]
-        track = tracks.make_track(spec, tracks.time_grid(spec.duration, 1.0))
+    for name in ("static-connecting-ridge", "circle-connecting-ridge", drape.TRAVERSE.name):
+        if name == drape.TRAVERSE.name:  # the driven traverse, draped on the 40-m grid (its height unused)
+            track, _ = drape.traverse()
+        else:
+            spec = tracks.PRESETS[name]
+            track = tracks.make_track(spec, tracks.time_grid(spec.duration, 1.0))
         sky.sky_geometry(track, epoch, sources)  # warm-up (ephemeris, caches)
         c0 = _cpu()
         sky.sky_geometry(track, epoch, sources)
@@ -187,6 +199,7 @@ def main(argv=None):
     p.add_argument("--repeat", type=int, default=5, help="warm runs of the case's sky (the best is printed)")
     a = p.parse_args(argv)
     t0 = time.perf_counter()
+    _load()
     if not a.no_masks:
         masks()
     if not a.no_sky:
@@ -196,6 +209,7 @@ def main(argv=None):
     if not a.no_anchors:
         anchors(a.epoch, a.years, a.step_h)
     print(f"# wall {time.perf_counter() - t0:.1f} s")
+    _load()
 
 
 if __name__ == "__main__":

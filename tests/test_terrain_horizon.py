@@ -14,6 +14,7 @@ import pytest
 
 from lunarnav.core.constants import DEG, R_MOON
 from lunarnav.core.errors import ConfigError
+from lunarnav.terrain import bundled
 from lunarnav.terrain.grid import Grid, lat_lon
 from lunarnav.terrain.horizon import horizon_mask
 from lunarnav.terrain.stack import TerrainStack
@@ -118,3 +119,24 @@ def test_rays_stop_where_the_stack_ends():
     m = horizon_mask(stack, lat, lon, 2.0, n_azimuth=8)
     assert np.all(m.reached < 5e3 * math.sqrt(2)) and np.all(m.reached > 4.5e3)
     assert np.all(np.isfinite(m.horizon))
+
+
+def test_the_mask_is_the_running_maximum_of_every_sample_bit_for_bit():
+    """The compiled rays skip the atan2 of a sample provably below the running maximum
+    (:func:`lunarnav.terrain._horizon_kernel._below`): the mask must still be the running
+    maximum of every sample's exact elevation, here recomputed in numpy from the stack's
+    heights (:meth:`TerrainStack.evaluate`) at every sample, on the shipped south-pole grids
+    at Connecting Ridge's summit (its own ridges, the crater walls and the far massifs)."""
+    stack = bundled.south_pole_stack(("LDEM_4", "south_pole_200m"))
+    site = bundled.sites()["connecting-ridge"]
+    m = horizon_mask(stack, site["lat"], site["lon"], 2.0, n_azimuth=48)
+    C = m.C_mn
+    th = m.range / R_MOON
+    d = np.cos(m.azimuth)[:, None] * C[:, 1] + np.sin(m.azimuth)[:, None] * C[:, 0]
+    u = np.cos(th)[None, :, None] * C[:, 2] + np.sin(th)[None, :, None] * d[:, None, :]
+    cov, h, _ = stack.evaluate(u.reshape(-1, 3))
+    assert cov.all()
+    r = R_MOON + h.reshape(u.shape[:2])
+    el = np.arctan2(r * np.cos(th) - m.observer_radius, r * np.sin(th))
+    assert np.array_equal(m.elevation, np.maximum.accumulate(el, axis=1))
+    assert np.all(m.reach == len(m.range))

@@ -54,9 +54,11 @@ def horizon_bands(u0, east, north, observer_radius, azimuth, ranges, reset, kind
         d1 = ca * north[1] + sa * east[1]
         d2 = ca * north[2] + sa * east[2]
         run = -0.5 * math.pi
+        below = -math.inf  # tan(run) less the margin: no sample is skipped
         for k in range(n_r):
             if reset[k]:
                 run = -0.5 * math.pi
+                below = -math.inf
             c = cos_th[k]
             s = sin_th[k]
             cov, h = stack_height(
@@ -65,12 +67,41 @@ def horizon_bands(u0, east, north, observer_radius, azimuth, ranges, reset, kind
             if not cov:
                 break
             r = R_MOON + h
-            el = math.atan2(r * c - observer_radius, r * s)
-            if el > run:
-                run = el
+            y = r * c - observer_radius
+            x = r * s
+            if y >= below * x:  # else provably atan2(y, x) < run: the running maximum stays
+                el = math.atan2(y, x)
+                if el > run:
+                    run = el
+                    below = _below(run)
             out[a, k] = run
             reach[a] = k + 1
     return out, reach
+
+
+#: Skip margin of :func:`horizon_bands` on ``tan(run)`` (relative to ``1 + |tan(run)|``) and the
+#: largest ``|tan(run)|`` it is used at (84.3 deg).
+_SKIP_MARGIN = 1e-12
+_SKIP_TAN = 10.0
+
+
+@njit(cache=True)
+def _below(run):
+    """``tan(run) - 1e-12 (1 + |tan(run)|)`` if ``|tan(run)| <= 10``, else ``-inf`` (no skip).
+
+    A sample with ``y < below * x`` (``x = r sin(theta) > 0``) is below the running maximum:
+    its ``y / x`` is below ``tan(run)`` by at least ``1e-12 (1 + |tan run|)`` less the
+    roundings of ``tan`` (1 ulp), of the product and of ``run`` itself (each ~1e-16
+    relative), so its exact angle is below ``run`` by more than ``1e-12 / 122`` rad (mean
+    value theorem with ``|tan| <= 11``; below ``atan(-11)`` the gap to ``run >= atan(-10)``
+    is 9 mrad) -- far more than atan2's rounding (< 1 ulp, 2.2e-16 rad): the ``atan2`` it
+    would have cost could not have raised the maximum. The mask is therefore the same bit
+    for bit; only ``atan2`` calls are saved.
+    """
+    t = math.tan(run)
+    if abs(t) > _SKIP_TAN:
+        return -math.inf
+    return t - _SKIP_MARGIN * (1.0 + abs(t))
 
 
 @njit(cache=True)

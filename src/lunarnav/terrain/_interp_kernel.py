@@ -40,7 +40,7 @@ from lunarnav.core.jit import njit
 KIND_CYLINDRICAL, KIND_SOUTH, KIND_NORTH = 0, 1, 2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def project_q(kind, radius, c0, s0, ux, uy, uz):
     """Map coordinates ``(q1, q2)`` of a unit vector (``c0, s0`` = cos, sin of the centre longitude)."""
     if kind == KIND_CYLINDRICAL:
@@ -143,7 +143,7 @@ def _weights(t):
     return w, d
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _smoothstep(x):
     """``(s, ds/dx)`` of the C1 smoothstep 3x^2 - 2x^3 on [0, 1], clamped."""
     if x <= 0.0:
@@ -220,7 +220,7 @@ def source_eval(i, fx, fy, kinds, par, shape, data):
     return True, h, hx, hy, w, wfx, wfy
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _weights_h(t):
     """The Catmull-Rom weights of :func:`_weights` alone (the same arithmetic)."""
     t2 = t * t
@@ -233,7 +233,7 @@ def _weights_h(t):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def source_height(i, fx, fy, par, shape, data):
     """One source's ``(covered, h, w)`` at fractional indices: :func:`source_eval` without derivatives."""
     ny = shape[i, 0]
@@ -280,7 +280,7 @@ def source_height(i, fx, fy, par, shape, data):
     return True, h, w
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _indices(i, kind, q1, q2, par):
     d1 = q1 - par[i, 0]
     if kind == KIND_CYLINDRICAL:
@@ -338,13 +338,13 @@ def stack_eval(ux, uy, uz, kinds, par, shape, data):
     return True, h, ((G0 + h * r0) / W, (G1 + h * r1) / W, (G2 + h * r2) / W)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _inside(i, ux, uy, uz, par):
     """Whether u is inside source i's bounding cap (``par[i, 8:12]``: centre vector, cos radius)."""
     return ux * par[i, 8] + uy * par[i, 9] + uz * par[i, 10] >= par[i, 11]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def stack_height(ux, uy, uz, kinds, par, shape, data):
     """``(covered, h)``: the height [m] of :func:`stack_eval` without the gradient (the horizon's path)."""
     H = 0.0
