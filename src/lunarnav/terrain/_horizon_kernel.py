@@ -8,7 +8,7 @@ import numpy as np
 
 from lunarnav.core.constants import R_MOON
 from lunarnav.core.jit import njit
-from lunarnav.terrain._interp_kernel import stack_height
+from lunarnav.terrain._interp_kernel import height_at, indices_at, project_q, stack_height
 
 
 @njit(cache=True)
@@ -47,6 +47,14 @@ def horizon_bands(u0, east, north, observer_radius, azimuth, ranges, reset, kind
         th = ranges[k] / R_MOON
         cos_th[k] = math.cos(th)
         sin_th[k] = math.sin(th)
+    # the first (finest) source's numbers in locals: the compiler cannot hoist their loads out
+    # of the loops past the stores to ``out`` (it cannot prove the arrays apart)
+    kind0 = kinds[0]
+    rad0, c00, s00 = par[0, 4], par[0, 12], par[0, 13]
+    q10, q20, dq10, dq20 = par[0, 0], par[0, 1], par[0, 2], par[0, 3]
+    blend0, wraps0 = par[0, 6], par[0, 7] > 0.5
+    cx0, cy0, cz0, cr0 = par[0, 8], par[0, 9], par[0, 10], par[0, 11]
+    ny0, nx0, off0 = shape[0, 0], shape[0, 1], shape[0, 2]
     for a in range(n_az):
         ca = math.cos(azimuth[a])
         sa = math.sin(azimuth[a])
@@ -61,9 +69,20 @@ def horizon_bands(u0, east, north, observer_radius, azimuth, ranges, reset, kind
                 below = -math.inf
             c = cos_th[k]
             s = sin_th[k]
-            cov, h = stack_height(
-                c * u0[0] + s * d0, c * u0[1] + s * d1, c * u0[2] + s * d2, kinds, par, shape, data
-            )
+            ux = c * u0[0] + s * d0
+            uy = c * u0[1] + s * d1
+            uz = c * u0[2] + s * d2
+            # stack_height's own first step: where the first source answers alone (weight 1)
+            # its answer is 0 + h; elsewhere the whole stack is asked
+            alone = False
+            if ux * cx0 + uy * cy0 + uz * cz0 >= cr0:
+                q1, q2 = project_q(kind0, rad0, c00, s00, ux, uy, uz)
+                fx, fy = indices_at(kind0, q1, q2, q10, q20, dq10, dq20)
+                cov, h, w = height_at(fx, fy, ny0, nx0, off0, blend0, wraps0, data)
+                alone = cov and w == 1.0
+                h = 0.0 + h
+            if not alone:
+                cov, h = stack_height(ux, uy, uz, kinds, par, shape, data)
             if not cov:
                 break
             r = R_MOON + h

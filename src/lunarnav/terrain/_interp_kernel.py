@@ -236,10 +236,16 @@ def _weights_h(t):
 @njit(cache=True, inline="always")
 def source_height(i, fx, fy, par, shape, data):
     """One source's ``(covered, h, w)`` at fractional indices: :func:`source_eval` without derivatives."""
-    ny = shape[i, 0]
-    nx = shape[i, 1]
-    off = shape[i, 2]
-    wraps = par[i, 7] > 0.5
+    return height_at(fx, fy, shape[i, 0], shape[i, 1], shape[i, 2], par[i, 6], par[i, 7] > 0.5, data)
+
+
+@njit(cache=True, inline="always")
+def height_at(fx, fy, ny, nx, off, blend, wraps, data):
+    """:func:`source_height` on the source's own numbers (rows, columns, offset, blend, wraps).
+
+    The one home of its arithmetic; a caller that holds them in locals (the horizon rays'
+    first source, :func:`lunarnav.terrain._horizon_kernel.horizon_bands`) saves their loads.
+    """
     if wraps:
         fx = fx - nx * math.floor(fx / nx)
     elif not (fx >= 1.0 and fx < nx - 2.0):
@@ -265,7 +271,6 @@ def source_height(i, fx, fy, par, shape, data):
                 return False, 0.0, 0.0
             sx += wx[a] * v
         h += wy[b] * sx
-    blend = par[i, 6]
     w = 1.0
     if blend > 0.0:
         dist = fy - 1.0
@@ -276,16 +281,23 @@ def source_height(i, fx, fy, par, shape, data):
                 dist = fx - 1.0
             if nx - 2.0 - fx < dist:
                 dist = nx - 2.0 - fx
-        w, _ = _smoothstep(dist / blend)
+        if dist < blend:  # else dist / blend >= 1 (a rounded quotient keeps the order): w = 1
+            w, _ = _smoothstep(dist / blend)
     return True, h, w
 
 
 @njit(cache=True, inline="always")
 def _indices(i, kind, q1, q2, par):
-    d1 = q1 - par[i, 0]
+    return indices_at(kind, q1, q2, par[i, 0], par[i, 1], par[i, 2], par[i, 3])
+
+
+@njit(cache=True, inline="always")
+def indices_at(kind, q1, q2, q1_0, q2_0, dq1, dq2):
+    """Fractional grid indices of map coordinates (the source's first cell centre and steps)."""
+    d1 = q1 - q1_0
     if kind == KIND_CYLINDRICAL:
-        d1 = d1 - 2.0 * math.pi * math.floor(d1 / (2.0 * math.pi) + 0.5 - 0.5 * math.copysign(1.0, par[i, 2]))
-    return d1 / par[i, 2], (q2 - par[i, 1]) / par[i, 3]
+        d1 = d1 - 2.0 * math.pi * math.floor(d1 / (2.0 * math.pi) + 0.5 - 0.5 * math.copysign(1.0, dq1))
+    return d1 / dq1, (q2 - q2_0) / dq2
 
 
 @njit(cache=True)
@@ -358,6 +370,8 @@ def stack_height(ux, uy, uz, kinds, par, shape, data):
         cov, h, w = source_height(i, fx, fy, par, shape, data)
         if not cov:
             continue
+        if rem == 1.0 and w == 1.0:  # the first source alone: H / W below is 0 + h exactly
+            return True, 0.0 + h
         H += rem * w * h
         rem = rem * (1.0 - w)
         if rem <= 0.0:
