@@ -11,7 +11,8 @@ that compiles or loads the numba cache; goal < 0.1 s per site). Then, unless ``-
 the default sources' sky of a 6-h 1-Hz track parked on, circling (the paper's 15-km circle,
 940 masks) and driving out and back on Connecting Ridge (the draped traverse
 ``traverse-connecting-ridge`` of ``config/extras.yaml``, :data:`lunarnav.terrain.drape.TRAVERSE`,
-47 masks), smooth and with ``sky.terrain: {dem: south-pole}`` (masks every 100 m; goal: within 2x),
+47 masks), after a warm-up of the terrain kernels (a 10-min parked track), smooth and
+with ``sky.terrain: {dem: south-pole}`` (masks every 100 m; goal: within 2x),
 the masks split into near and far fields (:mod:`lunarnav.terrain.farfield`) and, before that
 split, a full mask at every mask point (``full_cpu_s``, ``full_ratio``); ``max_diff_deg`` is
 the largest difference of the two sets of masks' horizons::
@@ -101,6 +102,8 @@ def skies(epoch):
     cfg = sky_config.sky_config({})
     sources = sky_config.sky_sources(cfg)
     option = sky_config.sky_terrain(sky_config.sky_config({"sky": {"terrain": {"dem": "south-pole"}}}))
+    spec = tracks.PRESETS["static-connecting-ridge"]  # warm-up of the terrain kernels (one mask)
+    sky.sky_geometry(tracks.make_track(spec, tracks.time_grid(600.0, 1.0)), epoch, sources, terrain=option)
     for name in ("static-connecting-ridge", "circle-connecting-ridge", drape.TRAVERSE.name):
         if name == drape.TRAVERSE.name:  # the driven traverse, draped on the 40-m grid (its height unused)
             track, _ = drape.traverse()
