@@ -66,10 +66,11 @@ def extended_row(
     mi, k, kc, thr, g, z, dth, rows, sensor, book, dyn, const, recover, rbook, r, v, C, pr, pC, est, x, w
 ):  # fmt: skip
     """The extended filter's update on row ``mi`` of sample ``k`` (``kc`` the clone's sample,
-    ``thr`` the row's gate threshold and ``g`` its group, :func:`row_admission`) with the
-    :func:`workspace` ``w``: its innovation and Jacobian at the navigated state ``r, v, C``
-    (and cloned pose ``pr, pC``), the gate on the history's own ``S``, the Joseph update and
-    ``x += K res``. Returns the row's gate status."""
+    ``thr`` the row's gate threshold and ``g`` its group,
+    :func:`lunarnav.aiding.montecarlo._closed_loop.row_admission`) with the :func:`workspace`
+    ``w``: its innovation and Jacobian at the navigated state ``r, v, C`` (and cloned pose
+    ``pr, pC``), the gate on the history's own ``S``, the Joseph update and ``x += K res``.
+    Returns the row's gate status."""
     P, PhT, K, Mh, live, hn, vrow, iw = w.P, w.PhT, w.K, w.Mh, w.live, w.hn, w.vrow, w.iw
     ty, idx, vr, Rm = rows.mtype[mi], rows.idx[mi], rows.val[mi], rows.R[mi]
     rsrc, vsrc = rows.r_src[mi], rows.v_src[mi]

@@ -46,8 +46,9 @@ Shared = namedtuple("Shared", "gains S res no_h")
 @njit(cache=True, inline="always")
 def shared_row(mi, k, kc, thr, g, z, dth, rows, sensor, dyn, recover, rbook, r, v, C, pr, pC, est, x, shared):
     """The linearised filter's update on row ``mi`` of sample ``k`` (``kc`` the clone's sample,
-    ``thr`` the row's gate threshold and ``g`` its group, :func:`row_admission`): its innovation
-    at the navigated state ``r, v, C`` (and cloned pose ``pr, pC``) less the schedule's ``h x``
+    ``thr`` the row's gate threshold and ``g`` its group,
+    :func:`lunarnav.aiding.montecarlo._closed_loop.row_admission`): its innovation at the
+    navigated state ``r, v, C`` (and cloned pose ``pr, pC``) less the schedule's ``h x``
     (``rows.h_nav``, at the true state), the gate on the analysis' ``S``, ``x += K res`` with the
     shared gain; a re-admitted row is updated with its shared gain (the shared covariance cannot
     be inflated). Returns the row's gate status.
