@@ -25,11 +25,41 @@ Run ``python benchmarks/ceiling.py`` (options: ``--n 1 20 1000 10000``, ``--thre
     200 MB of interpreter, numpy, numba and the loaded kernels). ``full`` is skipped above
     N = 1,000 (15 GB at N = 10,000).
 
+``flops``
+    The flop-based roofline beside it. ``step_flops`` is the floating-point work of one
+    strapdown step, counted from the kernel's source (:func:`step_flops`): the Python source
+    of each compiled piece a step runs -- :func:`lunarnav.core._strapdown_kernel.navigation_errors`,
+    ``sensor_increment`` (twice: gyro and accelerometer),
+    :func:`lunarnav.core._mechanization.advance` with the pieces it inlines (``rodrigues``,
+    ``gravity`` twice, ``surface`` on the ``surface`` vertical mode) -- is parsed with ``ast``
+    and every ``+ - * /`` (also ``+=``, ``-=``, ``*=``) counts one flop, every ``math.sqrt`` one
+    flop (divides and square roots are also given apart: they cost several multiplies'
+    time); where a piece branches, the branch a step of the paper's circle takes is counted
+    (the series of ``rodrigues`` below 1e-2 rad and of the attitude error below 1e-3 rad),
+    a unary minus is free (a sign). Written out by hand in the kernel's loop: the white-noise
+    terms ``s * z`` added to the six increments (12 flops; the six Gaussian draws themselves,
+    numba's ziggurat on PCG64, are integer work and are timed apart: ``draw_ns``), the
+    full-rate statistics (:func:`lunarnav.core._extrema_kernel.fold_extrema`: ``e*e + n*n`` per
+    variable, 9 flops; its compares are not flops). Loop-invariant products (``d * dt``,
+    ``0.5 * dt``) are counted as written, as the source does them, so the count is an upper
+    bound of what the compiled code must do. ``gemm_gflops`` is the machine's rate of a dense
+    float64 GEMM (numpy's BLAS, ``n = 512``: fused multiply-adds at the vector width, the
+    practical flop ceiling of a core) per CPU second, on one thread and on ``--threads``
+    threads, each measured in a child process with the BLAS thread count set before numpy
+    loads (per CPU second, like the engine's ``history_steps_per_cpu_s``, so that other work
+    on the machine moves both alike). Each
+    engine line then adds ``gflops_cpu`` (history-steps per CPU second x ``step_flops``) and
+    ``flop_fraction`` (that over the one-thread GEMM rate): how much of a core's arithmetic
+    the engine uses, where the cache-resident ``cpu_fraction`` says how much of its own
+    kernel's speed it keeps.
+
 Timings are printed, never asserted; on a machine shared with other work they are not
 final.
 """
 
 import argparse
+import ast
+import inspect
 import json
 import os
 import resource
@@ -41,12 +71,141 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from numba import njit
 
-from lunarnav.core import imu, strapdown, tracks
+from lunarnav.core import _extrema_kernel, _mechanization, _strapdown_kernel, imu, strapdown, tracks
 from lunarnav.core._strapdown_kernel import strapdown_history
 from lunarnav.core.constants import GM_MOON, OMEGA_MOON
 from lunarnav.report import tables
 
 STORE_EVERY = 10  # samples (10 s at 1 Hz): the archive's default stored step
+#: Flops of a step written out in the kernel's loop (not in an inlined piece): the white-noise
+#: terms ``a += s * z`` of the six increments, and ``e*e + n*n`` of fold_extrema per variable.
+LOOP_FLOPS = {"noise terms (6 x s*z, +)": 12, "statistics (3 x e*e + n*n)": 9}
+#: Gaussian draws per step (gyro and accelerometer white noise, 3 each).
+DRAWS_PER_STEP = 6
+_ARITH = (ast.Add, ast.Sub, ast.Mult, ast.Div)
+#: Inlined compiled pieces a piece calls (by name): their flops are added at the call.
+_PIECES = {
+    "rodrigues": _mechanization.rodrigues,
+    "gravity": _mechanization.gravity,
+    "surface": _mechanization.surface,
+    "sensor_increment": _strapdown_kernel.sensor_increment,
+    "navigation_errors": _strapdown_kernel.navigation_errors,
+    "advance": _mechanization.advance,
+}
+
+
+def _source_tree(fn):
+    return ast.parse(inspect.getsource(getattr(fn, "py_func", fn)).lstrip())
+
+
+def source_flops(fn, surface=True):
+    """``{"flops", "div", "sqrt"}`` of one call of compiled piece ``fn``, counted from its source.
+
+    Every ``+ - * /`` (binary or augmented) is one flop, ``math.sqrt`` one flop; of an ``if``
+    only the first branch is counted (the series branches a step of the paper's track takes),
+    except ``if surf:`` which is counted when ``surface``; calls of other pieces
+    (:data:`_PIECES`) add their own count. ``assert`` and docstrings are not code.
+    """
+    out = {"flops": 0, "div": 0, "sqrt": 0}
+
+    def visit(node):
+        if isinstance(node, ast.If):
+            test = ast.unparse(node.test)
+            if test == "surf":
+                if surface:
+                    for n in node.body:
+                        visit(n)
+                return
+            visit(node.test)
+            for n in node.body:
+                visit(n)
+            return
+        if isinstance(node, (ast.BinOp, ast.AugAssign)) and isinstance(node.op, _ARITH):
+            out["flops"] += 1
+            out["div"] += isinstance(node.op, ast.Div)
+        if isinstance(node, ast.Call):
+            name = ast.unparse(node.func)
+            if name == "math.sqrt":
+                out["flops"] += 1
+                out["sqrt"] += 1
+            elif name in _PIECES:
+                for k, v in source_flops(_PIECES[name], surface).items():
+                    out[k] += v
+        for child in ast.iter_child_nodes(node):
+            visit(child)
+
+    fn_def = _source_tree(fn).body[0]
+    for node in fn_def.body:
+        visit(node)
+    return out
+
+
+def step_flops(surface=True):
+    """Flops of one strapdown step of :func:`strapdown_history` (see the module docstring).
+
+    Returns ``(total, parts)``: ``parts`` maps each piece to its ``{"flops", "div", "sqrt"}``.
+    """
+    parts = {
+        "navigation_errors": source_flops(_strapdown_kernel.navigation_errors, surface),
+        "sensor_increment x 2": {
+            k: 2 * v for k, v in source_flops(_strapdown_kernel.sensor_increment, surface).items()
+        },
+        "advance (rodrigues, gravity x 2, surface)": source_flops(_mechanization.advance, surface),
+    }
+    for name, n in LOOP_FLOPS.items():
+        parts[name] = {"flops": n, "div": 0, "sqrt": 0}
+    assert _extrema_kernel.fold_extrema is not None  # the statistics' home, counted by hand above
+    return sum(p["flops"] for p in parts.values()), parts
+
+
+def gemm_gflops(n=512, seconds=1.0, clock=time.process_time):
+    """Best rate [GFLOP/s] of ``a @ b`` for ``n x n`` float64 (``2 n^3`` flops each), on the
+    BLAS threads this process has, per second of ``clock`` (default the process's CPU time:
+    on a shared machine the figure a CPU-second rate is compared with; ``time.perf_counter``
+    for wall time)."""
+    rng = np.random.default_rng(0)
+    a, b = rng.standard_normal((2, n, n))
+    out = np.empty((n, n))
+    reps = max(1, int(2e7 / n**3))
+    best = 0.0
+    t_end = time.perf_counter() + seconds
+    while time.perf_counter() < t_end:
+        t0 = clock()
+        for _ in range(reps):
+            np.matmul(a, b, out=out)
+        best = max(best, 2.0 * n**3 * reps / max(clock() - t0, 1e-9))
+    return best / 1e9
+
+
+def gemm_in_child(threads):
+    """:func:`gemm_gflops` in a child process whose BLAS runs ``threads`` threads."""
+    env = dict(os.environ)
+    for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        env[v] = str(threads)
+    out = subprocess.run(
+        [sys.executable, __file__, "--gemm"], check=True, capture_output=True, text=True, env=env
+    ).stdout
+    return float(out.strip().splitlines()[-1])
+
+
+@njit(nogil=True)
+def _draw_loop(gen, n):
+    acc = 0.0
+    for _ in range(n):
+        acc += gen.standard_normal()
+    return acc
+
+
+def draw_ns(n=2_000_000):
+    """CPU nanoseconds of one Gaussian draw of the kernel's generator (numba's ziggurat), best of 3."""
+    g = imu.generator(2006, 0, imu.STREAM_GYRO_WHITE)
+    _draw_loop(g, 10)  # compile
+    best = np.inf
+    for _ in range(3):
+        c0 = time.thread_time()
+        _draw_loop(g, n)
+        best = min(best, time.thread_time() - c0)
+    return 1e9 * best / n
 
 
 def peak_rss_mb():
@@ -173,7 +332,11 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=2, help="warm runs per case (the best is printed)")
     ap.add_argument("--window", type=int, default=256, help="samples of truth the ceiling loops over")
     ap.add_argument("--case", nargs=2, metavar=("N", "MODE"), help=argparse.SUPPRESS)
+    ap.add_argument("--gemm", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.gemm:  # a child: the GEMM rate on the BLAS threads of its environment, per CPU second
+        print(gemm_gflops(), flush=True)
+        return
     if args.case:  # a child: one case, one JSON line
         n, mode = int(args.case[0]), args.case[1]
         print(json.dumps(one_case(n, mode, args.threads, args.hours, args.repeat)), flush=True)
@@ -183,6 +346,17 @@ def main(argv=None):
     print(
         f"ceiling threads={args.threads} window={args.window} history_steps_per_s={ceil:.3e} "
         f"history_steps_per_cpu_s={ceil_cpu:.3e}",
+        flush=True,
+    )
+    flops, parts = step_flops(surface=True)
+    g1, gt = gemm_in_child(1), gemm_in_child(args.threads)
+    dns = draw_ns()
+    for name, p in parts.items():
+        print(f"# step flops: {name}: {p['flops']} ({p['div']} divides, {p['sqrt']} square roots)")
+    print(
+        f"flops step_flops={flops} draws_per_step={DRAWS_PER_STEP} draw_ns={dns:.1f} "
+        f"gemm_gflops_1_thread={g1:.2f} gemm_gflops_{args.threads}_threads={gt:.2f} "
+        f"roofline_history_steps_per_cpu_s={g1 * 1e9 / flops:.3e}",
         flush=True,
     )
     steps = int(round(args.hours * 3600.0))
@@ -199,7 +373,9 @@ def main(argv=None):
                 f"history_steps_per_s={r['rate']:.3e} fraction_of_ceiling={r['rate'] / ceil:.2f} "
                 f"history_steps_per_cpu_s={r['rate_cpu']:.3e} cpu_fraction={r['rate_cpu'] / ceil_cpu:.2f} "
                 f"user_s={r['user_s']:.2f} system_s={r['system_s']:.2f} "
-                f"minor_faults={r['minor_faults']} peak_rss_mb={r['peak_rss_mb']:.0f}",
+                f"minor_faults={r['minor_faults']} peak_rss_mb={r['peak_rss_mb']:.0f} "
+                f"gflops_cpu={r['rate_cpu'] * flops / 1e9:.2f} "
+                f"flop_fraction={r['rate_cpu'] * flops / 1e9 / g1:.3f}",
                 flush=True,
             )
 

@@ -2,12 +2,15 @@
 
 Run ``python benchmarks/covariance.py`` (options ``--hours``, ``--repeat``). One thread
 throughout (``OMP_NUM_THREADS=1`` and the BLAS equivalents are set before numpy loads). It
-first measures the machine's ceiling, the rate of a dense one-thread GEMM with numpy
-(``ceiling gemm n=<n> gflops=<r>``, best of several, for ``n = 48`` -- a filter-sized
-product -- and ``n = 512``), then prints one line per architecture::
+first measures the machine's ceiling, the rate of a dense one-thread float64 GEMM with numpy
+(``ceiling gemm n=<n> gflops=<r>``, best of several, per CPU second like ``cpu_s``, for
+``n = 48`` -- a filter-sized product -- and ``n = 512``, the core's practical flop ceiling;
+:func:`gemm_gflops`, whose home is ``benchmarks/ceiling.py``), then prints one line per
+architecture::
 
     covariance architecture=<a> states=<d> live=<l> measurements=<m> cpu_s=<t>
         gflop_dense=<fd> gflop_kernel=<fk> gflops=<fk/t> ceiling_fraction=<fk/t/r48>
+        ceiling_fraction_512=<fk/t/r512>
 
 for the architectures of ``benchmarks/aiding.py`` (the paper case's synthetic sources on the
 circle, the IMU architectures of :data:`lunarnav.aiding.trades.trades.ARCHITECTURES`) and of
@@ -20,8 +23,9 @@ The flop counts follow the compiled loops of :mod:`lunarnav.aiding.filter._kalma
 (:func:`lunarnav.aiding.filter.covariance.flop_count`: a multiply-add is 2 flops):
 ``gflop_dense`` is the straightforward dense recursion over all ``d`` states (``F P F^T + Q``
 as two ``d x d x d`` products per step, each scalar Joseph update in its rank-one form),
-``gflop_kernel`` what the kernel actually performs. Timings are printed, never asserted;
-the machine this runs on is usually shared, so quote medians.
+``gflop_kernel`` what the kernel actually performs. ``ceiling_fraction`` is the kernel's
+rate over the ``n = 48`` GEMM's; ``ceiling_fraction_512`` over the ``n = 512`` one. Timings
+are printed, never asserted; the machine this runs on is usually shared, so quote medians.
 """
 
 import os
@@ -36,6 +40,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
+from ceiling import gemm_gflops  # noqa: E402  (benchmarks/ceiling.py: the machine's GEMM rate, its home)
 
 from lunarnav.aiding.filter import covariance  # noqa: E402
 from lunarnav.aiding.trades import trades  # noqa: E402
@@ -46,22 +51,6 @@ from lunarnav.study import scenario  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 #: Rover architectures timed beyond the ``rover-paper`` case's own.
 EXTRA_ROVER = ("imu+odometry+nhc+zupt",)
-
-
-def gemm_gflops(n, seconds=0.5):
-    """Best rate [GFLOP/s] of ``a @ b`` for ``n x n`` float64 on one thread (``2 n^3`` flops each)."""
-    rng = np.random.default_rng(0)
-    a, b = rng.standard_normal((2, n, n))
-    out = np.empty((n, n))
-    reps = max(1, int(2e7 / n**3))
-    best = 0.0
-    t_end = time.perf_counter() + seconds
-    while time.perf_counter() < t_end:
-        t0 = time.perf_counter()
-        for _ in range(reps):
-            np.matmul(a, b, out=out)
-        best = max(best, 2.0 * n**3 * reps / (time.perf_counter() - t0))
-    return best / 1e9
 
 
 def cases(hours):
@@ -105,9 +94,9 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--only", nargs="*", default=None, help="labels to time (default all)")
     args = ap.parse_args(argv)
-    r48 = gemm_gflops(48)
+    r48, r512 = gemm_gflops(48), gemm_gflops(512)
     print(f"ceiling gemm n=48 gflops={r48:.2f}", flush=True)
-    print(f"ceiling gemm n=512 gflops={gemm_gflops(512):.2f}", flush=True)
+    print(f"ceiling gemm n=512 gflops={r512:.2f}", flush=True)
     runs = cases(args.hours)
     if args.only:
         runs = [r for r in runs if r[0] in args.only]
@@ -124,7 +113,8 @@ def main(argv=None):
             f"covariance architecture={label} states={cov.schedule.n_state} live={fl['live']} "
             f"measurements={cov.schedule.step.size} cpu_s={t:.3f} gflop_dense={fl['dense'] / 1e9:.3f} "
             f"gflop_kernel={fl['kernel'] / 1e9:.3f} gflops={fl['kernel'] / 1e9 / t:.2f} "
-            f"ceiling_fraction={fl['kernel'] / 1e9 / t / r48:.3f}",
+            f"ceiling_fraction={fl['kernel'] / 1e9 / t / r48:.3f} "
+            f"ceiling_fraction_512={fl['kernel'] / 1e9 / t / r512:.3f}",
             flush=True,
         )
 
