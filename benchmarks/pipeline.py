@@ -1,6 +1,6 @@
 """Benchmark of the whole pipeline at scale: the paper's two tracks, 6 h at 1 Hz, N histories.
 
-Run from the repository root (defaults: 10,000 histories, 500 per job, ``--cores 2``)::
+Run from the repository root (defaults: 10,000 histories, 2,500 per job, ``--cores 2``)::
 
     PYTHONPATH=$PWD/src python benchmarks/pipeline.py [--histories 10000] [--per-job 500]
 
@@ -19,7 +19,20 @@ its largest job and the bytes its outputs hold (hard links counted once); then a
 line with the peak memory of any process (Snakemake itself included, from
 ``getrusage(RUSAGE_CHILDREN)`` in a wrapper process) and the disk ratio: everything on
 disk over one copy of the archived errors (the batch files). Figures are printed, never
-asserted. Targets: every job <= 2 GiB, total <= 3 min on this machine, disk ratio <= 1.1.
+asserted. Targets: every job <= 2 GiB, total <= 100 s on this machine, disk ratio <= 1.1.
+
+The job size (``--per-job``, the scenario's ``histories_per_job``) is chosen from the costs of
+a propagation job (measured on 2026-12-25, README, "The archive at scale"): a fixed start-up
+``S`` per job (the interpreter, the library, numba's cached kernels, the truth rebuilt and
+checked, dask on the first xarray variable: about 2 s of CPU) and per history ``c`` to
+propagate (2.9 ms of CPU for 6 h at 1 Hz) plus ``w`` to cast, check, checksum, compress and
+write (2.3 ms with zlib level 1 + shuffle). The stage's CPU is ``J S + 2 N (c + w)`` for
+``J = 2 N / n`` jobs of ``n`` histories: 500 per job spend 80 s of it on start-ups, 2,500
+per job 16 s. Larger jobs save little more (4 jobs of 5,000: 8 s) but need twice the memory
+(2,500 per job peak near 1.1 GB: the stored errors in float64, their concatenation and the
+float32 copy written) and leave one core idle in the last round; 4 jobs per track keep both
+cores busy while the other track's truth and noise are built. The per-job figures of the run
+are printed after the stage table (``propagate jobs``).
 """
 
 from __future__ import annotations
@@ -155,7 +168,7 @@ print(f"replay of history {k}: |cast(replayed) - archived| = {diff:.3g} m, "
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--histories", type=int, default=10_000)
-    ap.add_argument("--per-job", type=int, default=500)
+    ap.add_argument("--per-job", type=int, default=2500)
     ap.add_argument("--hours", type=float, default=6.0)
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--workdir", default=str(ROOT / "results" / "benchmarks" / "pipeline"))
@@ -204,6 +217,14 @@ def main(argv=None):
         print(
             f"{rule:<18}{len(js):>5}{min(j[0] for j in js) - t0:>8.1f}{max(j[1] for j in js) - t0:>8.1f}"
             f"{sum(j[2] for j in js):>9.1f}{max(j[3] for j in js):>14.0f}{written.get(rule, 0) / 1e6:>12.1f}"
+        )
+    prop = jobs.get("propagate", [])
+    if prop:
+        cpu_job = sorted(j[2] for j in prop)[len(prop) // 2]
+        print(
+            f"# propagate jobs: {len(prop)} of {args.per_job} histories, median CPU {cpu_job:.1f} s a job "
+            f"({1e3 * cpu_job / args.per_job:.2f} ms a history, start-up included), "
+            f"largest {max(j[3] for j in prop):.0f} MiB"
         )
     archived = file_bytes(r, "runs/scale/*/batch*.nc")
     total = disk_bytes(r) - disk_bytes(r / "logs") - disk_bytes(r / "benchmarks")

@@ -9,13 +9,28 @@ with each candidate setting (through the same code as the workflow:
 
 next to the propagation time of the same histories, the criterion of the defaults
 ("writing no slower than propagating"). Figures are printed, never asserted.
+
+``--codecs`` instead measures the codec of the default storage (float32 every 10 s, the
+three variables) with each codec, level and shuffle of :data:`CODEC_GRID`, as a propagation
+job writes it (:func:`lunarnav.io.archive.write_batch`: cast, bound check, checksum,
+compression, atomic write) and as the readers read it::
+
+    codec level shuffle  write_cpu_ms_per_history  ratio  read_all_cpu_ms_per_history  read_one_ms
+
+``write`` and ``read_all`` (the three variables of every history, as the cube job's
+covariance reads them) are CPU time (``time.process_time``, best of ``--repeat``): on a
+shared machine the figure other work moves least. ``ratio`` is the file over the raw float32
+values; ``read_one`` the wall time to read one history's position error (a replay). Use
+``--n 500`` (the histories of a job) for figures comparable with a job's.
 """
 
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
 
+import netCDF4
 import numpy as np
 
 from lunarnav.core import imu, navigation_errors, tracks
@@ -43,10 +58,76 @@ CANDIDATES = [
 ]
 
 
+#: (codec, level, shuffle) measured by ``--codecs``; none and zlib read everywhere, the rest
+#: need the HDF5 filter plugins (lunarnav.io.storage).
+CODEC_GRID = [
+    ("none", 0, False),
+    ("zlib", 1, False),
+    ("zlib", 1, True),
+    ("zlib", 3, True),
+    ("zlib", 6, True),
+    ("zlib", 9, True),
+    ("zstd", 1, True),
+    ("zstd", 3, True),
+    ("zstd", 9, True),
+    ("blosc_lz4", 1, True),
+    ("blosc_lz4", 5, True),
+    ("blosc_zstd", 1, True),
+    ("blosc_zstd", 5, True),
+]
+
+
+def codec_table(res, t, repeat, tmp):
+    """Print one line per :data:`CODEC_GRID` entry (see the module docstring)."""
+    base = storage.resolve_storage({}, "archive", 1.0, float(t[-1]))
+    stride = storage.store_stride(base, 1.0)
+    sub = StoredPropagation(
+        res.history,
+        res.t,
+        res.stored_index[::stride],
+        {k: v[:, ::stride] for k, v in res.errors.items()},
+        res.stats,
+        res.checkpoints,
+        res.errors_sampled,
+        res.vertical,
+    )
+    n = res.history.size
+    raw32 = sum(v.size * 4 for v in sub.errors.values())
+    path = Path(tmp) / "c.nc"
+    print(
+        "codec      level shuffle  write_cpu_ms_per_history  ratio  read_all_cpu_ms_per_history  read_one_ms"
+    )
+    for codec, level, shuffle in CODEC_GRID:
+        st = storage.resolve_storage(
+            {"codec": codec, "level": level, "shuffle": shuffle}, "archive", 1.0, float(t[-1])
+        )
+        w = r = one = np.inf
+        for _ in range(repeat):
+            c0 = time.process_time()
+            archive.write_batch(sub, path, st, "2006-05-01T00:00:00Z")
+            w = min(w, time.process_time() - c0)
+            c0 = time.process_time()
+            with netCDF4.Dataset(path) as nc:
+                for name in st.variables:
+                    nc[name][:]
+            r = min(r, time.process_time() - c0)
+            t0 = time.perf_counter()
+            with netCDF4.Dataset(path) as nc:
+                nc["position_error"][n - 1]
+            one = min(one, time.perf_counter() - t0)
+        print(
+            f"{codec:<11}{level:>5} {shuffle!s:<8}{1e3 * w / n:>25.2f}{path.stat().st_size / raw32:>7.3f}"
+            f"{1e3 * r / n:>29.3f}{1e3 * one:>13.1f}",
+            flush=True,
+        )
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=100)
     ap.add_argument("--hours", type=float, default=6.0)
+    ap.add_argument("--codecs", action="store_true", help="the codec table of the default storage")
+    ap.add_argument("--repeat", type=int, default=3, help="best of (--codecs)")
     args = ap.parse_args(argv)
     t = tracks.time_grid(args.hours * 3600.0, 1.0)
     track = tracks.make_track(tracks.preset("circle"), t)
@@ -60,6 +141,12 @@ def main(argv=None):
     )
     prop_s = time.perf_counter() - t0
     print(f"# propagation of {args.n} histories x {args.hours:g} h: {prop_s:.2f} s (1 thread)")
+    if args.codecs:
+        lib = f"netCDF-C {netCDF4.__netcdf4libversion__}, HDF5 {netCDF4.__hdf5libversion__}"
+        print(f"# {lib}; load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+        with tempfile.TemporaryDirectory() as tmp:
+            codec_table(res, t, args.repeat, tmp)
+        return
     print("dtype   codec level nsd mode      every_s  write_s  MB/s  ratio  worst_position_error_m")
     with tempfile.TemporaryDirectory() as tmp:
         for c in CANDIDATES:
