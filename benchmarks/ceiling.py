@@ -44,10 +44,15 @@ Run ``python benchmarks/ceiling.py`` (options: ``--n 1 20 1000 10000``, ``--thre
     ``0.5 * dt``) are counted as written, as the source does them, so the count is an upper
     bound of what the compiled code must do. ``gemm_gflops`` is the machine's rate of a dense
     float64 GEMM (numpy's BLAS, ``n = 512``: fused multiply-adds at the vector width, the
-    practical flop ceiling of a core) per CPU second, on one thread and on ``--threads``
-    threads, each measured in a child process with the BLAS thread count set before numpy
-    loads (per CPU second, like the engine's ``history_steps_per_cpu_s``, so that other work
-    on the machine moves both alike). Each
+    practical flop ceiling of a core), each measured in a child process with the BLAS thread
+    count set before numpy loads: on one thread per CPU second (like the engine's
+    ``history_steps_per_cpu_s``, so that other work on the machine moves both alike) and on
+    ``--threads`` threads per wall second. ``roofline_history_steps_per_cpu_s`` is that
+    one-thread rate over ``step_flops``, ``with_draws`` adds the six draws' time per step;
+    ``cache_resident_ceiling_flop_fraction`` is the ``ceiling`` loop's flops per CPU second
+    over the GEMM's. A kernel that runs one history at a time in scalar registers can use
+    one float64 lane of the vector units GEMM fills (8 with AVX-512), so about 1/8 is what it
+    can reach without histories across SIMD lanes. Each
     engine line then adds ``gflops_cpu`` (history-steps per CPU second x ``step_flops``) and
     ``flop_fraction`` (that over the one-thread GEMM rate): how much of a core's arithmetic
     the engine uses, where the cache-resident ``cpu_fraction`` says how much of its own
@@ -177,13 +182,15 @@ def gemm_gflops(n=512, seconds=1.0, clock=time.process_time):
     return best / 1e9
 
 
-def gemm_in_child(threads):
-    """:func:`gemm_gflops` in a child process whose BLAS runs ``threads`` threads."""
+def gemm_in_child(threads, clock="cpu"):
+    """:func:`gemm_gflops` in a child process whose BLAS runs ``threads`` threads, per CPU
+    second (``clock="cpu"``) or per wall second (``"wall"``: the machine's rate on those
+    threads; per CPU second a multi-threaded BLAS also counts its threads' spin-waiting)."""
     env = dict(os.environ)
     for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         env[v] = str(threads)
     out = subprocess.run(
-        [sys.executable, __file__, "--gemm"], check=True, capture_output=True, text=True, env=env
+        [sys.executable, __file__, "--gemm", clock], check=True, capture_output=True, text=True, env=env
     ).stdout
     return float(out.strip().splitlines()[-1])
 
@@ -332,10 +339,10 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=2, help="warm runs per case (the best is printed)")
     ap.add_argument("--window", type=int, default=256, help="samples of truth the ceiling loops over")
     ap.add_argument("--case", nargs=2, metavar=("N", "MODE"), help=argparse.SUPPRESS)
-    ap.add_argument("--gemm", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--gemm", choices=("cpu", "wall"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
-    if args.gemm:  # a child: the GEMM rate on the BLAS threads of its environment, per CPU second
-        print(gemm_gflops(), flush=True)
+    if args.gemm:  # a child: the GEMM rate on the BLAS threads of its environment
+        print(gemm_gflops(clock=time.process_time if args.gemm == "cpu" else time.perf_counter), flush=True)
         return
     if args.case:  # a child: one case, one JSON line
         n, mode = int(args.case[0]), args.case[1]
@@ -349,14 +356,17 @@ def main(argv=None):
         flush=True,
     )
     flops, parts = step_flops(surface=True)
-    g1, gt = gemm_in_child(1), gemm_in_child(args.threads)
+    g1, gt = gemm_in_child(1), gemm_in_child(args.threads, "wall")
     dns = draw_ns()
     for name, p in parts.items():
         print(f"# step flops: {name}: {p['flops']} ({p['div']} divides, {p['sqrt']} square roots)")
+    roof = g1 * 1e9 / flops
     print(
         f"flops step_flops={flops} draws_per_step={DRAWS_PER_STEP} draw_ns={dns:.1f} "
-        f"gemm_gflops_1_thread={g1:.2f} gemm_gflops_{args.threads}_threads={gt:.2f} "
-        f"roofline_history_steps_per_cpu_s={g1 * 1e9 / flops:.3e}",
+        f"gemm_gflops_per_cpu_s_1_thread={g1:.2f} gemm_gflops_per_wall_s_{args.threads}_threads={gt:.2f} "
+        f"roofline_history_steps_per_cpu_s={roof:.3e} "
+        f"with_draws={1.0 / (1.0 / roof + DRAWS_PER_STEP * dns * 1e-9):.3e} "
+        f"cache_resident_ceiling_flop_fraction={ceil_cpu * flops / 1e9 / g1:.3f}",
         flush=True,
     )
     steps = int(round(args.hours * 3600.0))
