@@ -21,18 +21,19 @@ line with the peak memory of any process (Snakemake itself included, from
 disk over one copy of the archived errors (the batch files). Figures are printed, never
 asserted. Targets: every job <= 2 GiB, total <= 100 s on this machine, disk ratio <= 1.1.
 
-The job size (``--per-job``, the scenario's ``histories_per_job``) is chosen from the costs of
-a propagation job (measured on 2026-12-25, README, "The archive at scale"): a fixed start-up
-``S`` per job (the interpreter, the library, numba's cached kernels, the truth rebuilt and
-checked, dask on the first xarray variable: about 2 s of CPU) and per history ``c`` to
-propagate (2.9 ms of CPU for 6 h at 1 Hz) plus ``w`` to cast, check, checksum, compress and
-write (2.3 ms with zlib level 1 + shuffle). The stage's CPU is ``J S + 2 N (c + w)`` for
-``J = 2 N / n`` jobs of ``n`` histories: 500 per job spend 80 s of it on start-ups, 2,500
-per job 16 s. Larger jobs save little more (4 jobs of 5,000: 8 s) but need twice the memory
-(2,500 per job peak near 1.1 GB: the stored errors in float64, their concatenation and the
-float32 copy written) and leave one core idle in the last round; 4 jobs per track keep both
-cores busy while the other track's truth and noise are built. The per-job figures of the run
-are printed after the stage table (``propagate jobs``).
+The job size (``--per-job``, the scenario's ``histories_per_job``) is chosen from the costs
+of a propagation job (measured on 2026-12-25; README, "The 10,000 x 2 archive: job size and
+codec"): a fixed start-up ``S`` per job (the interpreter, the library, numba's cached
+kernels, the truth rebuilt and checked, dask on the first xarray variable: about 2 s of CPU)
+and per history ``c`` to propagate (2.9 ms of CPU for 6 h at 1 Hz) plus ``w`` to cast,
+check, checksum, compress and write (2.5-2.7 ms with zlib level 1 + shuffle, 1.7 ms
+uncompressed). The stage's CPU is ``J S + 2 N (c + w)`` for ``J = 2 N / n`` jobs of ``n``
+histories: 500 per job spend 80 s of it on start-ups, 2,500 per job 16 s. Larger jobs save
+little more (4 jobs of 5,000: 8 s) but need twice the memory (2,500 per job peak near 1 GB:
+the stored errors in float64, their concatenation and the float32 copy written) and leave
+one core idle in the last round; 4 jobs per track keep both cores busy while the other
+track's truth and noise are built. The per-job figures of the run are printed after the
+stage table (``propagate jobs``).
 """
 
 from __future__ import annotations
