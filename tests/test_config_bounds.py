@@ -75,6 +75,7 @@ def test_intervals_and_fault_times_stop_at_the_longest_run():
         KEYS["output_interval_s"],
         rover["sun_interval_s"],
         rover["dem_interval_s"],
+        rover["zdu_min_rest_s"],
         faults["start_s"],
         faults["end_s"],
     ):

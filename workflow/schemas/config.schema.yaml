@@ -837,6 +837,27 @@ $defs:
           maximum: 2592000
           default: 60.0
           x-unit: s
+        zdu_sigma_m:
+          description: >-
+            a number in (0, 10] (the zero-displacement update's noise per axis, m, architecture
+            +zdu: one relative-position row set per rest against the pose at the rest's start)
+            -- 0.01 m, wheels settling and the suspension flexing by mm-cm (U: no published
+            value used); at most a 10-m rover's own size
+          type: number
+          exclusiveMinimum: 0
+          maximum: 10
+          default: 0.01
+          x-unit: m
+        zdu_min_rest_s:
+          description: >-
+            a number in [0, 2592000] (the shortest rest, stop or park, that gets a zero-displacement
+            update, s; 0: every one) -- 0 (every rest: a rover that has not moved knows it); at
+            most the longest run, duration_h's 720 h (2,592,000 s)
+          type: number
+          minimum: 0
+          maximum: 2592000
+          default: 0.0
+          x-unit: s
     gate:
       description: >-
         a mapping with keys p_false and recover_after (the Monte Carlo filters' chi-square
@@ -1228,7 +1249,7 @@ $defs:
       target:
         description: >-
           a radio source's name (relay1, relay2, ..., dsn-..., beacon) or a rover sensor
-          (odometry, nhc, zupt, zaru, sun, star, vo, dem); for bias_jump one of gyro_x, gyro_y,
+          (odometry, nhc, zupt, zaru, sun, star, vo, dem, zdu); for bias_jump one of gyro_x, gyro_y,
           gyro_z, accel_x, accel_y, accel_z (the instrument and its body axis)
         type: string
       start_s:

@@ -828,6 +828,8 @@ def case_rover(params, track, architectures=None):
         dem_sigma=float(r["dem_sigma_m"]),
         dem_interval=float(r["dem_interval_s"]),
         dem_cell=dem_cell(params, track),
+        zdu_sigma=float(r["zdu_sigma_m"]),
+        zdu_min_rest=float(r["zdu_min_rest_s"]),
     )
 
 

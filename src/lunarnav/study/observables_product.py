@@ -42,6 +42,7 @@ TYPE_UNITS = {
     "star_attitude": "rad",
     "vo_displacement": "m",
     "dem_height": "m",
+    "zero_displacement": "m",
 }
 
 

@@ -26,7 +26,8 @@ Row parameters ``rs, vs``:
   [rad]. The caller wraps its innovation to ``(-pi, pi]`` (:func:`wrap`);
 * ``vo_displacement``: ``rs`` the body axis at the baseline start (unit vector, body frame);
   the value is measured against the filter's clone of the pose at the start
-  (:func:`relative_position_value`), not at one state;
+  (:func:`relative_position_value`), not at one state; ``zero_displacement`` (the
+  zero-displacement update at rest) the same function, its clone at the rest's start;
 * ``zaru``: ``rs`` the body axis (unit vector, body frame), the value the Moon's rate
   along it, ``w . (C rs)`` [rad/s] (what a gyro at rest reads without errors); ``vs[0]``
   the IMU interval whose gyro output the row uses, ``vs[1]`` the axis index (the caller
@@ -84,6 +85,7 @@ _ZARU = TYPE_CODES["zaru"]
 _SUN = TYPE_CODES["sun_heading"]
 _STAR = TYPE_CODES["star_attitude"]
 _VO = TYPE_CODES["vo_displacement"]
+_ZDU = TYPE_CODES["zero_displacement"]
 _DEM = TYPE_CODES["dem_height"]
 _OMEGA = OMEGA_MOON
 
@@ -313,15 +315,16 @@ def relative_reference_jacobian(val, dtb, hn):
 
 @njit(cache=True, inline="always")
 def is_relative(ty):
-    """Whether rows of type ``ty`` measure against a cloned pose (:func:`relative_position_value`)."""
-    return ty == _VO
+    """Whether rows of type ``ty`` measure against a cloned pose (:func:`relative_position_value`):
+    the visual odometry's and the zero-displacement update's."""
+    return ty == _VO or ty == _ZDU
 
 
 @njit(cache=True, inline="always")
 def evaluate(ty, r, v, C, rs, vs, hn):
     """The measurement of type code ``ty`` at the state ``(r, v, C)`` (Jacobian into ``hn``).
 
-    Unknown codes and ``vo_displacement`` (measured against the cloned pose:
+    Unknown codes and ``vo_displacement``, ``zero_displacement`` (measured against the cloned pose:
     :func:`relative_position_value`, which the caller dispatches to with :func:`is_relative`)
     return NaN (the caller's schedule holds only registered codes). ``zaru`` is not dispatched
     here: its innovation also needs the IMU's increment and compensation

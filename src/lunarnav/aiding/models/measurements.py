@@ -111,6 +111,7 @@ MEASUREMENT_KINDS = {
     "star": ("star_attitude",),
     "vo": ("vo_displacement",),
     "dem": ("dem_height",),
+    "zdu": ("zero_displacement",),
 }
 #: Integer codes of the measurement types (used in schedules and Monte Carlo streams): the
 #: radio types, then the rover sensors' (:mod:`lunarnav.aiding.models.rover`).
@@ -129,6 +130,7 @@ TYPE_CODES = {
     # 17: retired (the visual odometry as a body velocity, before the cloned relative pose)
     "vo_displacement": 18,
     "dem_height": 19,
+    "zero_displacement": 20,
 }
 
 

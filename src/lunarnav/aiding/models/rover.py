@@ -83,6 +83,25 @@ U = not verified, a placeholder):
     per-baseline error integrates to ``p sqrt(d L)`` for baselines of length ``L``, below the
     ``p d`` a systematic VO scale error would give: still optimistic there, said so (U).
     See ``docs/physics.md#visual-odometry-a-relative-pose-between-cloned-states``.
+``zdu``
+    zero-displacement update at rest: a rover that has not moved knows it, so over each rest
+    (a stop or a park, ``speed <= AT_REST``) of at least ``zdu_min_rest`` its ground-fixed
+    displacement is measured as zero, a relative-position row as the visual odometry's
+    (the same clone states :data:`VO_CLONE_STATES`, copied at the rest's first sample; the
+    same measurement function, :func:`lunarnav.aiding.models._observation_kernels.relative_position_value`,
+    one row per body axis of the clone). One set of rows at the rest's last sample, not a row
+    every second: what the rover does not know is one displacement (the wheels settling in
+    the regolith, the suspension and the mast flexing thermally over a night), so rows through
+    the rest against the same clone would count that one error as many independent ones.
+    Noise ``zdu_sigma`` 1 cm per axis (U: settling of the order of mm-cm, no published value
+    used). With visual odometry the clone is shared: the rest's clone waits for the end of a
+    VO baseline still measured across the rest's start, and its row comes before the start of
+    the VO baseline that drives off (:func:`clone_plan`). Between the clone and the row the
+    filter's position sigma grows as without the update (at most ``dt^2 (R_zupt + q)`` per
+    step under a ZUPT, ``tests/test_rover_stops.py``); at the row, a position variance ``P0``
+    at the clone comes back to at most ``P0 + sigma^2`` per axis, and to ``P0 + G sigma^2 /
+    (G + sigma^2)`` (``G`` the growth over the rest) where nothing else the rest observes tells
+    about the start. See ``docs/physics.md#zero-displacement-update-at-rest``.
 ``dem``
     DEM height (terrain-referenced, zero clearance): the rover stands on the ground, so its
     navigated height against the DEM's height under the navigated position is a measurement
@@ -132,15 +151,17 @@ __all__ = [
     "TYPE_CODES",
     "VO_CLONE_STATES",
     "RoverSensors",
+    "clone_plan",
     "dem_noise",
     "dem_normal",
+    "rest_windows",
     "rover_rows",
     "vo_baselines",
     "vo_starts",
 ]
 
 #: The rover sensors, in the order of their rows.
-SENSORS = ("odometry", "nhc", "zupt", "zaru", "sun", "star", "vo", "dem")
+SENSORS = ("odometry", "nhc", "zupt", "zaru", "sun", "star", "vo", "dem", "zdu")
 #: Type codes of the rover rows: those of the ONE registry,
 #: :data:`lunarnav.aiding.models.measurements.TYPE_CODES`, of the types each sensor delivers
 #: (:data:`lunarnav.aiding.models.measurements.MEASUREMENT_KINDS`).
@@ -149,7 +170,9 @@ TYPE_CODES = {ty: _TYPES[ty] for s in SENSORS for ty in _KINDS[s]}
 SENSOR_OF_CODE = {_TYPES[ty]: s for s in SENSORS for ty in _KINDS[s]}
 #: Speed below which the rover counts as stopped [m/s] (tracks park exactly: 0).
 AT_REST = 1e-6
-#: The visual odometry's clone of the pose at each baseline start: position then attitude error.
+#: The clone of the pose, position then attitude error, that the relative-position rows measure
+#: against: the visual odometry's at each baseline start, the zero-displacement update's at the
+#: start of each rest (one set of states for both: :func:`clone_plan`).
 VO_CLONE_STATES = tuple(f"vo_clone_{q}_{a}" for q in ("dr", "psi") for a in "xyz")
 #: Floor of the visual odometry's per-axis error rate [m/s]: ``sigma >= VO_FLOOR * baseline``.
 VO_FLOOR = 1e-3
@@ -197,6 +220,10 @@ class RoverSensors:
     dem_interval : float [s]
     dem_cell : float [m]
         Cell of the DEM under the track (0: none, the smooth sphere).
+    zdu_sigma : float [m]
+        The zero-displacement update's noise per axis (module docstring).
+    zdu_min_rest : float [s]
+        The shortest rest that gets a zero-displacement update (0: every stop and park).
     """
 
     sensors: tuple = ()
@@ -227,6 +254,8 @@ class RoverSensors:
     dem_sigma: float = 10.0
     dem_interval: float = 60.0
     dem_cell: float = 0.0
+    zdu_sigma: float = 0.01
+    zdu_min_rest: float = 0.0
 
     def __post_init__(self):
         bad = [s for s in self.sensors if s not in SENSORS]
@@ -234,9 +263,17 @@ class RoverSensors:
             raise ValueError(f"rover sensors: unknown {bad[0]!r}; allowed: {', '.join(SENSORS)}")
         if not 0.0 <= self.vo_dropout < 1.0:
             raise ValueError(f"rover vo_dropout: must be in [0, 1), got {self.vo_dropout!r}")
+        if not (np.isfinite(self.zdu_sigma) and self.zdu_sigma > 0):
+            raise ValueError(f"rover zdu_sigma: must be a finite number > 0 m, got {self.zdu_sigma!r}")
         if not (np.isfinite(self.dem_sigma) and self.dem_sigma > 0):
             raise ValueError(f"rover dem_sigma: must be a finite number > 0 m, got {self.dem_sigma!r}")
-        for key in ("odometer_slip_rate", "odometer_slip_duration", "odometer_slip_fraction", "dem_cell"):
+        for key in (
+            "odometer_slip_rate",
+            "odometer_slip_duration",
+            "odometer_slip_fraction",
+            "dem_cell",
+            "zdu_min_rest",
+        ):
             v = getattr(self, key)
             if not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"rover {key}: must be a finite number >= 0, got {v!r}")
@@ -260,16 +297,18 @@ class RoverSensors:
 
 
 def augmented_states(sensors, track=None):
-    """The augmented states the sensors need: the odometer scale factor; the visual
-    odometry's clone of the pose at each baseline start (``track`` needed), six states
-    :data:`VO_CLONE_STATES` copying ``dr_i`` and ``psi_i`` (:mod:`lunarnav.aiding.models.states`)."""
+    """The augmented states the sensors need: the odometer scale factor; the clone of the pose
+    at each visual-odometry baseline start and each zero-displacement rest's start
+    (:func:`clone_plan`, ``track`` needed), six states :data:`VO_CLONE_STATES` copying ``dr_i``
+    and ``psi_i`` (:mod:`lunarnav.aiding.models.states`)."""
     out = []
     if "odometry" in sensors.sensors:
         out.append(_states.AugmentedState("odometer_scale_factor", "1", sensors.odometer_scale_factor))
-    if "vo" in sensors.sensors:
+    if "vo" in sensors.sensors or "zdu" in sensors.sensors:
         if track is None:
-            raise ValueError("rover vo: its clone states need the track (the baseline starts)")
-        starts = tuple(int(x) for x in vo_starts(track, sensors))
+            name = "vo" if "vo" in sensors.sensors else "zdu"
+            raise ValueError(f"rover {name}: its clone states need the track (the baseline starts)")
+        starts = tuple(int(x) for x in clone_plan(track, sensors)[0])
         for name, src in zip(VO_CLONE_STATES, _lincov.NAV_NAMES[0:3] + _lincov.NAV_NAMES[6:9]):
             units = "m" if "dr" in name else "rad"
             out.append(_states.AugmentedState(name, units, 0.0, copies=src, copy_steps=starts))
@@ -307,6 +346,58 @@ def vo_baselines(track, sensors):
         keep = np.floor(j * sensors.vo_dropout) == np.floor((j + 1) * sensors.vo_dropout)
         k0, k1, dist = k0[keep], k1[keep], dist[keep]
     return k0, k1, dist
+
+
+def rest_windows(track):
+    """The rests of ``track``: first and last IMU step of each run of samples at rest
+    (``speed <= AT_REST``), (n_rest, 2) int64, in time order."""
+    rest = np.asarray(track.speed) <= AT_REST
+    edge = np.diff(rest.astype(np.int8))
+    first = np.flatnonzero(edge == 1) + 1
+    last = np.flatnonzero(edge == -1)
+    if rest.size and rest[0]:
+        first = np.r_[0, first]
+    if rest.size and rest[-1]:
+        last = np.r_[last, rest.size - 1]
+    return np.stack([first, last], axis=1).astype(np.int64)
+
+
+def clone_plan(track, sensors):
+    """The steps the pose is cloned at and the zero-displacement rows: ``(copies, k0, k1)``.
+
+    ``copies`` (int64, sorted): the IMU steps at whose end :data:`VO_CLONE_STATES` copy the
+    pose (:mod:`lunarnav.aiding.models.states`); a row at step ``k`` measures against the
+    copy of the latest of them before ``k``. Without ``zdu``: :func:`vo_starts` (unchanged).
+    With it, for each rest ``[a, b]`` (:func:`rest_windows`) of at least ``zdu_min_rest``:
+    the clone ``k0`` at ``a`` or, when a visual-odometry baseline with a row
+    (:func:`vo_baselines`) spans ``a``, at that baseline's end (which is also a VO start); the
+    row ``k1`` at ``b`` or, when a measured VO baseline starts inside the rest (the one that
+    drives off), at its start; the VO starts in between dropped (their baselines do not move
+    and give no row). Every VO row still sees its own baseline's clone.
+    """
+    vo, zdu = "vo" in sensors.sensors, "zdu" in sensors.sensors
+    none = np.zeros(0, np.int64)
+    starts = vo_starts(track, sensors) if vo else none
+    if not zdu:
+        return starts, none, none
+    v0, v1 = vo_baselines(track, sensors)[0:2] if vo else (none, none)
+    dt = float(track.dt)
+    drop = np.zeros(starts.size, bool)
+    k0, k1 = [], []
+    for a, b in rest_windows(track):
+        if b <= a or (b - a) * dt < sensors.zdu_min_rest * (1.0 - 1e-12):
+            continue
+        spans = (v0 < a) & (v1 > a)
+        c = int(v1[spans].max()) if spans.any() else int(a)
+        inside = v0[(v0 > c) & (v0 < b)]
+        r = int(inside.min()) if inside.size else int(b)
+        if r <= c:
+            continue
+        drop |= (starts > c) & (starts < r)
+        k0.append(c)
+        k1.append(r)
+    k0, k1 = np.array(k0, np.int64), np.array(k1, np.int64)
+    return np.union1d(starts[~drop], k0).astype(np.int64), k0, k1
 
 
 def dem_normal(track):
@@ -467,16 +558,16 @@ def rover_rows(track, model, layout_names, sensors, K):
             hn = np.zeros((k.size, 9))
             hn[:, 6 + axis] = 1.0
             add(k, "star_attitude", hn, *_no_extra(k.size, K), sensors.star_sigma, axis)
-    if "vo" in s:
-        k0, k1, dist = vo_baselines(track, sensors)
+
+    def relative_rows(k0, k1, sig, ty):
+        """Rows of the ground-fixed displacement from the clone at ``k0`` to ``k1`` in the
+        clone's body axes (the visual odometry's and the zero-displacement update's)."""
         clone = [names.index(c) for c in VO_CLONE_STATES]
-        # ground-fixed displacement in the start's body axes (module docstring)
         ang = -OMEGA_MOON * (k1 - k0) * dt
         ca, sa = np.cos(ang), np.sin(ang)
         rot = np.zeros((k1.size, 3, 3))  # Rz(-w (t1 - t0))
         rot[:, 0, 0], rot[:, 0, 1], rot[:, 1, 0], rot[:, 1, 1], rot[:, 2, 2] = ca, -sa, sa, ca, 1.0
         D = np.einsum("nij,nj->ni", rot, track.r_i[k1]) - track.r_i[k0]
-        sig = np.maximum(sensors.vo_fraction * dist, VO_FLOOR * (k1 - k0) * dt)
         for axis in range(3):
             c = C_bi[k0, axis, :]  # start body axis, inertial components
             hn = np.zeros((k1.size, 9))
@@ -485,13 +576,22 @@ def rover_rows(track, model, layout_names, sensors, K):
             idx[:, 0:6] = clone
             val[:, 0:3] = -c  # on the cloned dr(t0)
             val[:, 3:6] = np.cross(D, c)  # on the cloned psi(t0): c_nav = c + c x psi
-            add(k1, "vo_displacement", hn, idx, val, sig, axis)
+            add(k1, ty, hn, idx, val, sig, axis)
+
+    if "vo" in s:
+        k0, k1, dist = vo_baselines(track, sensors)
+        # ground-fixed displacement in the start's body axes (module docstring)
+        sig = np.maximum(sensors.vo_fraction * dist, VO_FLOOR * (k1 - k0) * dt)
+        relative_rows(k0, k1, sig, "vo_displacement")
     if "dem" in s:
         k = np.arange(0, n, _every(sensors.dem_interval, dt, "dem"))
         N = dem_normal(track)[k]
         hn = np.zeros((k.size, 9))
         hn[:, 0:3] = N
         add(k, "dem_height", hn, *_no_extra(k.size, K), dem_noise(sensors, N))
+    if "zdu" in s:
+        _, k0, k1 = clone_plan(track, sensors)
+        relative_rows(k0, k1, sensors.zdu_sigma, "zero_displacement")
     return rows
 
 

@@ -154,6 +154,9 @@ __all__ = [
 ]
 
 _ZARU = TYPE_CODES["zaru"]
+#: The rover rows measured against the cloned pose (the visual odometry's baselines and the
+#: zero-displacement update's rests, :func:`lunarnav.aiding.models.rover.clone_plan`).
+_RELATIVE_TYPES = ("vo_displacement", "zero_displacement")
 
 #: Where the Monte Carlo's Kalman gains come from (``montecarlo(..., gains=...)``): ``own``, the
 #: extended Kalman filter (each history propagates and updates its own covariance, Jacobians
@@ -315,8 +318,8 @@ def row_parameters(sched, sources, track):
         axis_types = [codes[t] for t in ("odometer_speed", "nhc_lateral", "nhc_vertical", "zupt")]
         on = np.isin(ty, axis_types)
         r_src[rover[on]] = eye[ax[on]]
-        vo = ty == codes["vo_displacement"]
-        if vo.any():  # the start's body axis; vs[0] the baseline's start sample
+        vo = np.isin(ty, [codes[t] for t in _RELATIVE_TYPES])
+        if vo.any():  # the start's body axis; vs[0] the baseline's start sample (the clone's)
             st = sched.states
             starts = np.unique(st.copy_step[st.copy_dst == st.index(_rover.VO_CLONE_STATES[0])])
             r_src[rover[vo]] = eye[ax[vo]]
@@ -460,12 +463,13 @@ def _bookkeeping(st):
 
 
 def _relative_truth(truth, rows, dt, z):
-    """The visual odometry's true value on its rows of ``z`` (in place): the true ground-fixed
-    displacement over the baseline in the true start body axes
+    """The true value of the relative-position rows of ``z`` (in place; the visual odometry's
+    and the zero-displacement update's): the true ground-fixed displacement since the clone in
+    the true body axes there (zero over a rest)
     (:func:`lunarnav.aiding.models._observation_kernels.relative_position_value` at the truth)."""
     r_true, C_true = truth.r_true, truth.C_ib
     no_h, no_v = np.empty(0), np.empty(0)
-    for mi in np.flatnonzero(rows.mtype == _rover.TYPE_CODES["vo_displacement"]):
+    for mi in np.flatnonzero(np.isin(rows.mtype, [_rover.TYPE_CODES[t] for t in _RELATIVE_TYPES])):
         k = rows.step[mi]
         k0 = int(rows.v_src[mi, 0])  # the baseline start (row_parameters)
         z[mi] = _obs.relative_position_value(
@@ -546,8 +550,8 @@ def _observables(run, clock, master_seed, history, rover=None, dth=None):
         err.source[:] += fe
     z = np.empty(sched.step.size)
     _observe(run.truth, run.rows, err.total, z)
-    if run.book.clone0 >= 0:  # visual odometry: against the true pose at the baseline start
-        rel = np.flatnonzero(sched.mtype == _rover.TYPE_CODES["vo_displacement"])
+    if run.book.clone0 >= 0:  # VO and rests: against the true pose at the clone
+        rel = np.flatnonzero(np.isin(sched.mtype, [_rover.TYPE_CODES[t] for t in _RELATIVE_TYPES]))
         _relative_truth(run.truth, run.rows, float(run.dyn.dt), z)
         z[rel] += err.total[rel]
     n_src = len(run.source_names)
