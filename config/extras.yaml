@@ -132,6 +132,17 @@ scenarios:
     epoch: "2026-01-28T10:00:00Z"
     imu: paper-best-case
     imu_study: false
+  # viper-multiday-mc: the same traverse, IMU and epoch with 20 histories for its aided
+  # filter's Monte Carlo (case viper-multiday-mc below; 20, not viper-like's 100: each history
+  # is 54 h at 1 Hz, 9 x viper-like's).
+  viper-multiday-mc:
+    tracks: [viper-multiday]
+    duration_h: 54
+    histories: 20
+    histories_per_job: 20
+    epoch: "2026-01-28T10:00:00Z"
+    imu: paper-best-case
+    imu_study: false
   # The south pole a fortnight before the Earth-up run (the Earth below the horizon) and the
   # far side (no Earth ever), with their aiding cases below.
   south-pole-earth-down:     # the same, a fortnight earlier: the Earth below the horizon
@@ -321,13 +332,25 @@ aiding:
       rover: {odometer_slip_bursts_per_h: 2, odometer_slip_burst_s: 30, odometer_slip_fraction: 0.21, odometer_slip_in_filter: true}
     # The multi-day traverse (track above): viper-like's odometer set and its best set, the
     # covariance analysis over 54 h at 1 Hz (194,400 steps), an honest start (a star or Sun fix
-    # at rest, lunarnav.study.rover_start), ZUPT and ZARU at every stop and while parked.
+    # at rest, lunarnav.study.rover_start), ZUPT and ZARU at every stop and while parked, and
+    # the zero-displacement update (+zdu) at every stop and park: a parked rover knows it has
+    # not moved (one relative-position row per rest against the pose at its start, 1 cm per
+    # axis, U: rover.zdu_sigma_m; lunarnav.aiding.models.rover, docs/aiding.md).
     viper-multiday:
       scenario: viper-multiday
       geometry: sky
-      architectures: [imu+odometry+nhc+zupt+zaru+sun, imu+odometry+nhc+zupt+zaru+star, imu+vo+nhc+zupt+zaru+star]
+      architectures: [imu+odometry+nhc+zupt+zaru+zdu+sun, imu+odometry+nhc+zupt+zaru+zdu+star, imu+vo+nhc+zupt+zaru+zdu+star]
       # viper-like's wheel slip (config/config.yaml: 21 % bursts of 60 s, one an hour)
       rover: {odometer_slip_bursts_per_h: 1, odometer_slip_burst_s: 60, odometer_slip_fraction: 0.21, odometer_slip_in_filter: true}
+    # The multi-day traverse's Monte Carlo (issue 29): viper-like's Monte Carlo set with the
+    # zero-displacement update, 20 histories through the three shifts and two nights, the
+    # extended filter (NEES against its chi-square band for 20 histories: docs/aiding.md).
+    viper-multiday-mc:
+      scenario: viper-multiday-mc
+      geometry: sky
+      architectures: [imu+odometry+nhc+zupt+zaru+zdu+sun]
+      rover: {odometer_slip_bursts_per_h: 1, odometer_slip_burst_s: 60, odometer_slip_fraction: 0.21, odometer_slip_in_filter: true}
+      montecarlo: {histories: 20, architectures: [imu+odometry+nhc+zupt+zaru+zdu+sun], tracks: [viper-multiday]}
     # Their start is the anchors' (lunarnav.study.rover_anchors: the IMU's initial attitude),
     # so both say initial: known (a STIM300 cannot gyrocompass at 44 N: 76 deg).
     lrv-apollo16:
