@@ -124,6 +124,29 @@ def test_the_update_holds_the_position_of_a_rest_that_nothing_else_sees():
     assert np.all(np.abs(np.sqrt(P1) - np.sqrt(P0)) < SIGMA)
 
 
+def test_the_smoother_holds_the_rest_as_a_bridge_between_its_ends():
+    """The same unseen rest, smoothed (``lunarnav.aiding.filter.smoother``): with the position's
+    growth ``g(t)`` a sum of independent increments (``Cov(w(t), w(T)) = g(t)``), the row at the
+    end ``w(T) + n`` leaves ``P(t) = P0 + g - g^2 / (G + s^2)`` inside -- a Brownian bridge, at most
+    ``P0 + G / 4`` at mid-rest, against ``P0 + g`` filtered (to 3 % of the bridge's peak)."""
+    n = 7200
+    spec = tracks.preset("static", duration=float(n), center_lat=-85.4 * DEG, center_lon=31.0 * DEG)
+    tr = tracks.make_track(spec, tracks.time_grid(float(n), 1.0))
+    kw = dict(initial_position_sigma=1.0, initial_velocity_sigma=0.02, initial_heading_sigma=1.5 * DEG)
+    free = cv.covariance(tr, BEST, (), rover=_sensors("zupt", "zaru"), decimate_s=1.0, **kw)
+    held = cv.covariance(
+        tr, BEST, (), rover=_sensors("zupt", "zaru", "zdu"), decimate_s=1.0, smooth=True, **kw
+    )
+    P0 = free.position_sigma[0, :2] ** 2
+    g = free.position_sigma[:, :2] ** 2 - P0
+    G = g[-1]
+    want = P0 + g - g**2 / (G + SIGMA**2)
+    peak = np.max(g - g**2 / G, axis=0)
+    np.testing.assert_allclose(peak, G / 4, rtol=0.01)  # the growth is linear in time
+    got = held.smoothed_position_sigma[:, :2] ** 2
+    assert np.all(np.abs(got - want) <= 0.03 * peak)
+
+
 @pytest.mark.parametrize("sigma", [SIGMA, 0.1])
 def test_a_park_between_drives_ends_within_the_update_of_its_start(sigma):
     """The park of ``tests/test_rover_stops.py`` (100 m driven, 2 h parked, 200 m): without the
