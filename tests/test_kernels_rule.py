@@ -130,8 +130,9 @@ def test_an_aiding_kernel_edit_plans_its_compile_and_every_aiding_job(copy):
     planned, text = _dry_run_after_edit(copy, "aiding/montecarlo/_extended_filter.py")
     assert _families(planned) == {"aiding"}, text[-3000:]
     assert DEPENDENTS["aiding"] <= set(planned), sorted(planned)
-    # the inertial chain runs no aided filter: nothing of it reruns, nor its compiles
-    assert not set(planned) & {"tracks", "noise", "propagate", "lincov", "cube", "sweep_point:lc"}
+    # the inertial chain runs no aided filter: nothing of it reruns, nor its compiles (the
+    # LinCov sweep points do, by their own code: one script runs every method)
+    assert not set(planned) & {"tracks", "noise", "propagate", "lincov", "cube"}
 
 
 @pytest.mark.slow
@@ -140,7 +141,7 @@ def test_a_strapdown_kernel_edit_plans_its_compile_and_the_propagation(copy):
     # the aided filter propagates with the strapdown kernel too: its family reruns as well
     assert _families(planned) == {"strapdown", "aiding"}, text[-3000:]
     assert {"propagate", "cube"} <= set(planned)
-    assert not set(planned) & {"tracks", "noise", "lincov", "sweep_point:lc"}
+    assert not set(planned) & {"tracks", "noise", "lincov"}
     _check_every_planned_compile_reruns_only_what_reruns_anyway(planned)
 
 
@@ -160,7 +161,7 @@ def test_a_sky_edit_plans_the_aiding_compile_only_with_all_the_aiding_jobs(copy)
     planned, text = _dry_run_after_edit(copy, "sky/geometry.py")
     assert "aiding" in planned, text[-3000:]
     assert _families(planned) <= {"aiding"}
-    assert not set(planned) & {"propagate", "lincov", "sweep_point:lc"}
+    assert not set(planned) & {"propagate", "lincov"}
     _check_every_planned_compile_reruns_only_what_reruns_anyway(planned)
 
 
@@ -183,7 +184,7 @@ def test_every_rule_taking_a_marker_is_in_its_family():
     takers = set()
     for smk in sorted((ROOT / "workflow" / "rules").glob("*.smk")):
         for block in re.split(r"\n(?=rule )", smk.read_text()):
-            if "kernel_marker(" not in block or block.startswith("def "):
+            if not block.startswith("rule ") or "kernel_marker(" not in block:
                 continue
             script = re.search(r'\n    script:\n        "\.\./scripts/(\w+\.py)"', block).group(1)
             named = re.findall(r'kernel_marker\("(\w+)"\)', block)
