@@ -1,5 +1,6 @@
 """The docs that describe the house match the code: the folders, the modules, the defaults."""
 
+import ast
 import re
 from pathlib import Path
 
@@ -65,3 +66,15 @@ def test_no_document_points_to_a_module_that_does_not_exist():
             for attr in parts[i:]:
                 assert hasattr(obj, attr), f"{doc.name}: {dotted}"
                 obj = getattr(obj, attr)
+
+
+def test_every_library_module_over_800_lines_says_why_it_is_one():
+    """issue 26: a module past 800 lines carries a "Why one module" section naming its one concept."""
+    long = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        text = path.read_text()
+        if text.count("\n") > 800:
+            doc = ast.get_docstring(ast.parse(text)) or ""
+            if "Why one module" not in doc or "one concept" not in doc:
+                long.append(str(path.relative_to(PACKAGE)))
+    assert not long, long

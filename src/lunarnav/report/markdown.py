@@ -3,6 +3,14 @@ with the paper and where not, the LinCov section and the scatter of the paper's 
 
 Built from the tables of :mod:`lunarnav.report.tables` and the paper's numbers of
 :mod:`lunarnav.core.paper`; returns Markdown text (the workflow writes it).
+
+Why one module (about 800 lines)
+--------------------------------
+It is one concept: the plain-language Markdown of the study's reports (the scenario report,
+its LinCov and maxima sections, the aiding report and its literature rows). They share the
+number formatting (:func:`_km`, :func:`_m`, :func:`_hours_text`), the wording that names
+what each comparison assumes, and the paper's numbers of :mod:`lunarnav.core.paper`; split
+apart, the same figure would be worded two ways in two reports.
 """
 
 from __future__ import annotations

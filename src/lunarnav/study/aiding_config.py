@@ -13,6 +13,15 @@ Defaults and allowed ranges live in the schema (``workflow/schemas/config.schema
 :mod:`lunarnav.aiding.models.measurements` (its docstring names each publication) in config units
 (``tests/test_aiding_config_schema.py`` keeps them equal). The engineering link keys map
 to the SI fields of :data:`LINK_KEYS`.
+
+Why one module (about 1,050 lines)
+----------------------------------
+It is one concept: the front door of the ``aiding:`` block. The checks run at planning
+(:func:`resolve_cases`, ``_check*``) and the builders the jobs call (:func:`case_objects`,
+:func:`case_rover`, :func:`case_sources`, :func:`run_architectures`) read the same keys in
+the same units; split apart, a rule could be checked on one reading of a key and built on
+another, which is the failure (a job tripping on a value planning let through) this module
+exists to prevent.
 """
 
 import copy

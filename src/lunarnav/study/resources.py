@@ -52,6 +52,14 @@ largest request. Its byte counts and
 :data:`BASE_MEMORY` are measured with Snakemake's benchmark files
 (``tests/test_jobsize.py`` checks that every job of the tiny study requests between its
 measured peak and twice it).
+
+Why one module (about 820 lines)
+--------------------------------
+It is one concept: one size model of what the workflow writes and holds. The estimate
+printed before any job and every job's request (memory, runtime, CPUs) are computed from
+the same per-file and per-step sizes above; split apart, the estimate and the requests
+would drift from each other, which is what the measured peaks
+(``benchmarks/job_memory.py``) are there to catch.
 """
 
 from __future__ import annotations

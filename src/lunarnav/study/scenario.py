@@ -56,6 +56,15 @@ Every bad value raises a one-line :class:`lunarnav.core.errors.ConfigError` (a
 checked by :func:`lunarnav.core.errors.check_integer` / ``check_number``). The raw
 configuration's schema, defaults and names are checked by :mod:`lunarnav.study.config` first;
 the defaults used here are the schema's.
+
+Why one module (about 870 lines)
+--------------------------------
+It is one concept: the scenario's resolution and its inverse. The checks, the defaults
+and the unit conversions of :func:`resolve_scenario`, its JSON form :func:`resolved_config`
+and the way back :func:`scenario_from_resolved`, and the jobs' params read from that form
+(:func:`propagate_params`, :func:`lincov_params`, ...) must agree key by key
+(``tests/test_scenario.py`` round-trips them); split apart, a key added on one side would
+silently be dropped on the other.
 """
 
 from __future__ import annotations

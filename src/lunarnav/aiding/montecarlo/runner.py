@@ -106,6 +106,16 @@ measurement errors from ``SeedSequence(seed, spawn_key=(history, STREAM_MEASUREM
   bursts.
 
 Runs without rover sensors draw exactly what they drew before (bit-identical results).
+
+Why one module (about 1,020 lines)
+----------------------------------
+It is one concept: the closed-loop Monte Carlo's driver. The truths and the measurement
+errors of each history (:func:`_prepare`, :func:`_observables`), the per-history filter
+(:func:`_run_history`, :func:`filter_history`), the run over histories with its NEES
+(:func:`montecarlo`, :func:`nees_band`) and the exported observables (:func:`observables`)
+share one preparation, so the observables a downstream filter reads are the very ones this
+filter saw; the compiled epoch loop and the row updates live in their own modules
+(:mod:`lunarnav.aiding.montecarlo._history`, ``_extended_filter``, ``_gain_filter``).
 """
 
 from collections import namedtuple
