@@ -33,6 +33,26 @@ def test_the_digest_changes_with_any_source_file_and_only_with_sources(tmp_path)
     assert _tree(tmp_path / "t4", {**files, "data.txt": "not code"}) == base  # not a source
 
 
+def test_the_digest_does_not_walk_the_cache_folders(tmp_path, monkeypatch):
+    """Another job removes old cache folders under ``__pycache__`` when the sources change;
+    the digest must neither read them nor trip over one vanishing mid-walk."""
+    files = {"a.py": "x = 1\n", "sub/b.py": "y = 2\n"}
+    base = _tree(tmp_path / "t", files)
+    stale = tmp_path / "t" / "__pycache__" / "numba-0123456789abcdef" / "deep"
+    stale.mkdir(parents=True)
+    (stale / "stray.py").write_text("not a source of the package\n")
+    walked = []
+    real_scandir = os.scandir
+
+    def scandir(path="."):
+        walked.append(Path(path).name)
+        return real_scandir(path)
+
+    monkeypatch.setattr(os, "scandir", scandir)
+    assert jit.source_digest(tmp_path / "t") == base
+    assert "__pycache__" not in walked and "deep" not in walked
+
+
 def test_the_package_kernels_cache_in_the_folder_of_this_source():
     assert jit.CACHE_DIR is not None  # writable here: the package's __pycache__ or the user cache
     assert jit.CACHE_DIR.name == "numba-" + jit.source_digest()[:16]

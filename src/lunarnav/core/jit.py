@@ -32,10 +32,25 @@ _PACKAGE = Path(__file__).resolve().parents[1]
 _PREFIX = "numba-"
 
 
+def _sources(root):
+    """Every ``.py`` file under ``root``, in the order of their path parts.
+
+    The ``__pycache__`` folders are not entered: they hold no sources, and the cache folders
+    in them are removed by other processes when the sources change (walking into one that
+    disappears mid-walk raised in a job started beside the one that removed it).
+    """
+    root = Path(root)
+    files = []
+    for folder, subfolders, names in os.walk(root):
+        subfolders[:] = [d for d in subfolders if d != "__pycache__"]
+        files.extend(Path(folder, n) for n in names if n.endswith(".py"))
+    return sorted(files, key=lambda f: f.relative_to(root).parts)
+
+
 def source_digest(root=_PACKAGE):
     """SHA-256 (hex) of the relative path and bytes of every ``.py`` file under ``root``."""
     h = hashlib.sha256()
-    for f in sorted(Path(root).rglob("*.py")):
+    for f in _sources(root):
         h.update(f.relative_to(root).as_posix().encode())
         h.update(b"\0")
         h.update(f.read_bytes())
