@@ -19,7 +19,6 @@ report: "workflow/report/workflow.rst"
 # common.smk validates the config against workflow/schemas/config.schema.yaml (one-line
 # errors before any job runs) and resolves the scenarios.
 include: "workflow/rules/common.smk"
-include: "workflow/rules/kernels.smk"
 include: "workflow/rules/tracks.smk"
 include: "workflow/rules/noise.smk"
 include: "workflow/rules/propagate.smk"

@@ -76,13 +76,10 @@ def test_dry_run_has_the_estimated_job_count(tmp_path):
     study = lstudy.check_study(cfg)
     est = study.estimates
     # + rule all and the study-level sky figure (earth_month), besides the scenarios' jobs,
-    # and the sites table and report when a scenario is a site (the paper's IMU on its tracks),
-    # and one compile_kernels job per kernel family its jobs run (workflow/rules/kernels.smk):
-    # strapdown (propagate) and LinCov, no aiding family since the tiny study has no aiding case
+    # and the sites table and report when a scenario is a site (the paper's IMU on its tracks)
     sites = any(sites_mod.is_site_scenario(scenario.resolved_config(sc)) for sc in study.scenarios.values())
     assert sites  # the tiny study runs the paper's IMU on its two tracks
-    assert "aiding" not in cfg and "sweeps" not in cfg
-    assert total == sum(e.jobs for e in est) + 2 + 2 * sites + 2
+    assert total == sum(e.jobs for e in est) + 2 + 2 * sites
 
 
 @pytest.mark.slow

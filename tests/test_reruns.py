@@ -66,7 +66,6 @@ def test_editing_a_plotting_module_plans_only_figure_and_report_jobs(copy):
     assert {"figures", "allan", "budget", "earth_month"} <= rules, text[-3000:]
     # what draws, and what holds the drawn files (the REPORTs link them, the archive copies them)
     assert rules <= {"figures", "allan", "budget", "earth_month", "summary_report", "archive", "sites_report"}
-    assert "compile_kernels" not in rules  # no job that runs a compiled kernel reruns
     assert "Params have changed since last execution" in text
     _check_reasons(text)
 
@@ -74,19 +73,8 @@ def test_editing_a_plotting_module_plans_only_figure_and_report_jobs(copy):
 def test_editing_the_strapdown_kernel_plans_propagation_and_everything_downstream(copy):
     _edit(copy, "core/_strapdown_kernel.py")
     rules, text = _dry_run(copy)
-    # the strapdown family's compile first (rules/kernels.smk), then what runs its kernels
-    downstream = {
-        "compile_kernels",
-        "propagate",
-        "maxima",
-        "cube",
-        "figures",
-        "tables",
-        "summary_report",
-        "archive",
-    }
+    downstream = {"propagate", "maxima", "cube", "figures", "tables", "summary_report", "archive"}
     assert downstream <= rules, text[-3000:]
-    assert "results/kernels/strapdown.txt" in text and "results/kernels/lincov.txt" not in text
     # the truth, the noise and the LinCov run no mechanization: nothing upstream reruns (the
     # aiding tables, which import the aided filter, live apart in lunarnav.report.aiding_tables)
     assert not rules & {"tracks", "noise", "lincov", "allan", "earth_month"}, rules
@@ -100,7 +88,7 @@ def test_editing_the_sky_plans_only_sky_jobs(copy):
     assert "earth_month" in rules, text[-3000:]
     # sky jobs, and the REPORT text that summarises the aiding cases (none here)
     assert rules <= {"earth_month", "sky_geometry", "summary_report"}, rules
-    assert not rules & (INERTIAL | {"figures", "budget", "allan", "archive", "compile_kernels"})
+    assert not rules & (INERTIAL | {"figures", "budget", "allan", "archive"})
     _check_reasons(text)
 
 
@@ -110,9 +98,6 @@ def test_a_job_lists_no_library_file_as_input():
         assert "LIBRARY_CODE" not in text and "rglob" not in text, smk.name
         for block in re.split(r"\n(?=rule )", text):
             script = re.search(r'\n    script:\n        "\.\./scripts/(\w+\.py)"', block)
-            if script and script.group(1) == "compile_kernels.py":
-                # its key: the code that all its family's scripts run (lunarnav.study.kernels)
-                assert "code=kernel_key," in block, block[:60]
-            elif script:
+            if script:
                 # each rule's code param is the digest of its own script
                 assert f'code=code_digest("{script.group(1)}")' in block, (smk.name, block[:60])

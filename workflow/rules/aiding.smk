@@ -17,7 +17,6 @@ AIDING_OUTPUTS = lacfg.output_files(AIDING_CASES)
 rule aiding:
     input:
         cube=lambda w: lacfg.cube_inputs(AIDING_CASES[w.case], w.track),
-        kernels=kernel_marker("aiding"),
     output:
         "results/aiding/{case}/{track}.nc",
     log:
@@ -44,8 +43,6 @@ rule aiding:
 # as they entered the filter (the same seeded streams as rule aiding; a rule of its own, so
 # neither job reruns for the other) -> results/aiding/{case}/{track}-observables.nc.
 rule observables:
-    input:
-        kernels=kernel_marker("aiding"),
     output:
         "results/aiding/{case}/{track}-observables.nc",
     log:
@@ -126,8 +123,6 @@ rule aiding_summary:
 # One case with a `sensitivity` key: the covariance analysis of one architecture with each
 # assumption changed in turn -> sensitivity.csv/.md (which assumption moves the number).
 rule aiding_sensitivity:
-    input:
-        kernels=kernel_marker("aiding"),
     output:
         csv=report(
             "results/aiding/{case}/sensitivity.csv",

@@ -213,8 +213,6 @@ def all_outputs():
 
 
 def _job_size(name, wildcards, threads):
-    if name == "compile_kernels":
-        return lres.kernels_size(wildcards.family)
     if name == "propagate":
         n = int(wildcards.stop) - int(wildcards.first)
         return lres.propagate_size(scenario(wildcards), n, threads)
@@ -362,20 +360,3 @@ def reference_files(wildcards, kind):
     if wildcards.scenario not in SITE_SCENARIOS or wildcards.scenario == ref:
         return []
     return site_files(kind, [ref]) if ref in SITE_SCENARIOS else []
-
-
-# ---- the kernel families (compile_kernels in kernels.smk): their markers and keys ----
-from lunarnav.study import kernels as lkernels
-
-
-def kernel_marker(family):
-    """The marker of a kernel family: an input of the jobs that run its kernels. Not
-    ancient(): a rerun compile reruns them, and it reruns only when they all would
-    (lunarnav.study.kernels.family_key), so it never reruns a job that would not rerun.
-    """
-    return f"results/kernels/{family}.txt"
-
-
-def kernel_key(wildcards):
-    """The rerun key of a family's compile: the digest of the code all its jobs' scripts run."""
-    return lkernels.family_key(wildcards.family, SCRIPTS)

@@ -4,7 +4,6 @@
 rule lincov:
     input:
         track="results/tracks/{scenario}/{track}.nc",
-        kernels=kernel_marker("lincov"),
     output:
         "results/lincov/{scenario}/{track}.nc",
     log:

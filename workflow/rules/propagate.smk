@@ -5,7 +5,6 @@
 rule propagate:
     input:
         track="results/tracks/{scenario}/{track}.nc",
-        kernels=kernel_marker("strapdown"),
     output:
         "results/runs/{scenario}/{track}/batch{first}-{stop}.nc",
     log:

@@ -16,9 +16,6 @@ SWEEP_OUTPUTS = lsweeps.output_files(SWEEPS)
 # One grid point on every track of the sweep: LinCov sigmas or the Monte Carlo errors.
 # Single-threaded, so --cores 2 runs two points at once.
 rule sweep_point:
-    input:
-        # the kernel family its method runs (lunarnav.study.kernels.SWEEP_FAMILY)
-        kernels=lambda w: kernel_marker(lkernels.SWEEP_FAMILY[SWEEPS[w.sweep].method]),
     output:
         "results/sweeps/{sweep}/points/{point}.nc",
     log:

@@ -25,7 +25,7 @@ import hashlib
 import importlib.util
 from pathlib import Path
 
-__all__ = ["code_digest", "script_modules", "shared_digest"]
+__all__ = ["code_digest", "script_modules"]
 
 PACKAGE = "lunarnav"
 #: Hex digits of the digest kept (96 bits).
@@ -131,39 +131,6 @@ def code_digest(script):
     """
     script = Path(script).resolve()
     modules, scripts = script_modules(script)
-    return _digest(modules, [p for p in scripts if p != script])
-
-
-def shared_digest(scripts):
-    """One SHA-256 digest of the library code that every one of ``scripts`` runs.
-
-    The modules in the :func:`script_modules` of each script, and the local scripts each
-    imports other than itself (``_helpers.py``): an edit changes it only if it changes the
-    :func:`code_digest` of every one of ``scripts``. The key of a job that must rerun only
-    when all its dependents rerun (rule ``compile_kernels``, :mod:`lunarnav.study.kernels`).
-
-    Parameters
-    ----------
-    scripts : sequence of path
-        Scripts of ``workflow/scripts`` (at least one).
-
-    Returns
-    -------
-    str
-        ``"sha256:<24 hex digits>"``, as :func:`code_digest`.
-    """
-    modules, local = None, None
-    for script in scripts:
-        script = Path(script).resolve()
-        m, s = script_modules(script)
-        names = {p.name for p in s if p != script}
-        modules = set(m) if modules is None else modules & set(m)
-        local = names if local is None else local & names
-    first = Path(scripts[0]).resolve().parent
-    return _digest(sorted(modules), sorted(first / n for n in local))
-
-
-def _digest(modules, scripts):
     root = _package_dir()
     h = hashlib.sha256()
     for name in modules:
@@ -171,7 +138,8 @@ def _digest(modules, scripts):
         h.update(_module_file(name, root).read_bytes())
         h.update(b"\0")
     for path in scripts:
-        h.update(f"{path.name}\0".encode())
-        h.update(path.read_bytes())
-        h.update(b"\0")
+        if path != script:
+            h.update(f"{path.name}\0".encode())
+            h.update(path.read_bytes())
+            h.update(b"\0")
     return f"sha256:{h.hexdigest()[:DIGEST_HEX]}"

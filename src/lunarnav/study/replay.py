@@ -18,7 +18,7 @@ from lunarnav.core import imu as _imu
 from lunarnav.io.netcdf import scenario_of
 from lunarnav.study import scenario as _scenario
 
-__all__ = ["Replay", "increments", "replay", "scenario_increments"]
+__all__ = ["Replay", "increments", "replay"]
 
 
 @dataclass(frozen=True)
@@ -109,22 +109,7 @@ def increments(cube):
         increments (n_hist, n_time - 1, 3) [rad, m/s] of :class:`Replay`; the form
         ``lunarnav.aiding.montecarlo.montecarlo(..., increments=...)`` takes.
     """
-    return scenario_increments(*_source(cube))
-
-
-def scenario_increments(sc, track):
-    """:func:`increments` of a scenario and its truth track (a cube's, resolved).
-
-    Parameters
-    ----------
-    sc : lunarnav.study.scenario.Scenario
-    track : lunarnav.core.tracks.Track
-
-    Returns
-    -------
-    callable
-        ``increments(histories) -> (errors, dtheta, dv)``, as :func:`increments`.
-    """
+    sc, track = _source(cube)
 
     def draw(histories):
         r = _replay(sc, track, histories)

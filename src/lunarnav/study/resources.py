@@ -118,9 +118,6 @@ __all__ = [
     "MEASURED_PEAK_MIB",
     "aiding_memory",
     "REPORT_RULES",
-    "KERNELS_PEAK_MIB",
-    "KERNELS_COMPILE_S",
-    "kernels_size",
     "tracks_size",
     "noise_size",
     "figures_size",
@@ -682,21 +679,6 @@ def measured_floor(rule, size):
     if peak is None:
         return size
     return {**size, "mem_mb": max(size["mem_mb"], int(math.ceil(FLOOR_HEADROOM * peak)))}
-
-
-#: Peak memory [MiB] (VmHWM, the job's log) and CPU time [s] of a rule ``compile_kernels`` job
-#: per kernel family on a cold cache (lunarnav.study.kernels). Measured on 2026-12-25 in the
-#: default run with the strapdown and LinCov kernels in one job (331 MiB, 11-22 s over three
-#: cold compiles on a loaded machine: the bound of each half) and the aiding family (970 MiB,
-#: 77-105 s; the extended filter's compile dominates).
-KERNELS_PEAK_MIB = {"strapdown": 331.0, "lincov": 331.0, "aiding": 970.0}
-KERNELS_COMPILE_S = {"strapdown": 22.0, "lincov": 22.0, "aiding": 105.0}
-
-
-def kernels_size(family):
-    """One ``compile_kernels`` job: the measured compile of its family, one core, a measured floor."""
-    memory = int(math.ceil(FLOOR_HEADROOM * KERNELS_PEAK_MIB[family])) * 2**20
-    return _request(SAFETY * KERNELS_COMPILE_S[family], memory)
 
 
 #: The report rules whose code loads no numba (:func:`report_size`).
