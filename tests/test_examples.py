@@ -1,10 +1,15 @@
-"""The worked example in docs/examples runs on a tiny archive and its filter does what it says."""
+"""The worked example in docs/examples (a notebook) runs on a tiny archive and its filter does what it says.
 
+The notebook is executed by nbclient in a fresh IPython kernel, with its ``parameters`` cell
+overridden (as papermill does) to point at the tiny archive; its copy in git carries no outputs.
+"""
+
+import os
 import re
-import subprocess
-import sys
 from pathlib import Path
 
+import nbclient
+import nbformat
 import numpy as np
 
 from lunarnav.io import archive
@@ -12,9 +17,28 @@ from lunarnav.study import scenario as S
 from lunarnav.study.run.track import write_track_files
 
 ROOT = Path(__file__).resolve().parents[1]
+NOTEBOOK = ROOT / "docs/examples/downstream.ipynb"
 
 
-def test_downstream_example_runs_on_an_archive(tmp_path):
+def _stdout(nb):
+    return "".join(
+        o.get("text", "")
+        for c in nb.cells
+        if c.cell_type == "code"
+        for o in c.outputs
+        if o.output_type == "stream"
+    )
+
+
+def test_the_notebook_in_git_has_no_outputs_and_one_parameters_cell():
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    nbformat.validate(nb)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert code and all(c.outputs == [] and c.execution_count is None for c in code)
+    assert sum("parameters" in c.metadata.get("tags", []) for c in code) == 1
+
+
+def test_downstream_notebook_runs_on_an_archive(tmp_path):
     config = {
         "seed": 3,
         "epoch": "2006-05-01T00:00:00Z",
@@ -27,21 +51,17 @@ def test_downstream_example_runs_on_an_archive(tmp_path):
     members = archive.archive_members("s", ["circle"], tmp_path, lincov=False, budget=False)
     card = archive.dataset_card([tmp_path / "cubes/s/circle.nc"], lincov=False, budget=False)
     archive.build_archive(tmp_path / "archive/s", tmp_path, members, card)
-    proc = subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "docs/examples/downstream.py"),
-            str(tmp_path / "archive/s"),
-            "--history",
-            "1",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        cwd=tmp_path,
-    )
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    out = proc.stdout
+
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    at = next(i for i, c in enumerate(nb.cells) if "parameters" in c.metadata.get("tags", []))
+    override = f"ARCHIVE = {str(tmp_path / 'archive/s')!r}\nHISTORY = 1"
+    nb.cells.insert(at + 1, nbformat.v4.new_code_cell(override))
+    # the kernel draws inline, as in Jupyter, whatever backend the test process runs (CI: Agg)
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    nbclient.NotebookClient(
+        nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    ).execute(env=env)
+    out = _stdout(nb)
     assert "3 histories" in out and "dataset version 1.1" in out
     # the fixes (10 m, once a minute) bound the filtered error: within 4 filter sigmas, sigma < 10 m
     for axis in ("east", "north"):
@@ -51,3 +71,5 @@ def test_downstream_example_runs_on_an_archive(tmp_path):
         )
         assert 0 < s < 10.0 and abs(res) < 4 * s, (axis, res, s)
     assert np.isfinite(float(re.search(r"horizontal RMS position error at the end: (\S+) m", out).group(1)))
+    # the last cell draws the two axes' errors
+    assert any(o.output_type == "display_data" and "image/png" in o.data for o in nb.cells[-1].outputs)
