@@ -16,7 +16,7 @@ import math
 
 from lunarnav.core.jit import njit
 
-__all__ = ["advance", "gravity", "rodrigues", "surface"]
+__all__ = ["advance", "gravity", "ground", "rodrigues", "surface"]
 
 
 @njit(cache=True, inline="always")
@@ -74,6 +74,40 @@ def surface(rx, ry, rz, vx, vy, vz, radius, omega):
     relx -= dot * ox
     rely -= dot * oy
     relz -= dot * oz
+    return rx, ry, rz, relx + wrx, rely + wry, relz
+
+
+@njit(cache=True, inline="always")
+def ground(rx, ry, rz, vx, vy, vz, px, py, pz, nx, ny, nz, omega):
+    """Hold a navigated state on the ground under the truth (``vertical="surface"``, draped track).
+
+    ``p`` [m] is the true position and ``n`` the ground's unit normal there (inertial). The
+    hold surface is the sphere through ``p`` tilted by the ground's gradient
+    ``G = u - n / (n . u)`` (``u = p / |p|``; ``G`` horizontal, the slope per metre):
+    ``|r| - G . r = |p|``, i.e. the height ``|r| - |p|`` is ``G`` times the horizontal offset
+    (:mod:`lunarnav.core.strapdown`, vertical channel). The position is scaled radially onto it,
+    ``r <- s r`` with ``s = |p| / (|r| - G . r)`` (``s = 1`` at ``r = p``), and the component
+    of the Moon-relative velocity ``v - w x r`` (``w = (0, 0, omega)`` [rad/s]) along the
+    surface's normal at the new ``r``, ``m = r / |r| - G``, is removed. With ``n = u`` (no
+    slope) this is :func:`surface` on the sphere of radius ``|p|``. Returns
+    ``rx, ry, rz, vx, vy, vz`` [m, m/s].
+    """
+    rho = math.sqrt(px * px + py * py + pz * pz)
+    ux, uy, uz = px / rho, py / rho, pz / rho
+    nu = nx * ux + ny * uy + nz * uz
+    Gx, Gy, Gz = ux - nx / nu, uy - ny / nu, uz - nz / nu
+    nr = math.sqrt(rx * rx + ry * ry + rz * rz)
+    sc = rho / (nr - (Gx * rx + Gy * ry + Gz * rz))
+    mx, my, mz = rx / nr - Gx, ry / nr - Gy, rz / nr - Gz
+    rx *= sc
+    ry *= sc
+    rz *= sc
+    wrx, wry = -omega * ry, omega * rx
+    relx, rely, relz = vx - wrx, vy - wry, vz
+    f = (relx * mx + rely * my + relz * mz) / (mx * mx + my * my + mz * mz)
+    relx -= f * mx
+    rely -= f * my
+    relz -= f * mz
     return rx, ry, rz, relx + wrx, rely + wry, relz
 
 

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from lunarnav.core._extrema_kernel import fold_extrema, horizontal_value
-from lunarnav.core._mechanization import advance, gravity
+from lunarnav.core._mechanization import advance, gravity, ground
 from lunarnav.core.jit import njit
 
 #: Samples whose errors are folded into the statistics at a time (a 18-kB buffer that stays in
@@ -155,6 +155,7 @@ def strapdown_history(
     stat_f,  # (3, 6) float64: those maxima (|e|, |n|, |u|, hypot(e, n)), then e and n at the last
     at_check,  # (3, n_checks, 3) float64: the errors at the checkpoints
     last,  # (3, 3) float64: the errors at the last sample
+    normal=None,  # (n_time, 3) the ground's unit normal under the truth (inertial), or omitted
 ):
     """One history in one pass over time; only what is kept leaves the registers.
 
@@ -167,7 +168,13 @@ def strapdown_history(
     whose ``out_*`` has no rows are not stored (their statistics still are). White noise drawn
     here follows numpy's fill order of an (n_steps, 3) array (step-major, x y z) with
     numba's bit-identical port of numpy's ziggurat, so it equals
-    :func:`lunarnav.core.imu.sample_noise` exactly."""
+    :func:`lunarnav.core.imu.sample_noise` exactly.
+
+    ``normal`` (a draped track's ground normal along the truth) switches the surface hold from
+    the sphere of ``radius`` to the ground under the truth
+    (:func:`lunarnav.core._mechanization.ground`, with ``r_true[k + 1]`` and ``normal[k + 1]``);
+    omitted (the smooth sphere), numba prunes that branch at compile time and the kernel is the
+    sphere's, instruction for instruction."""
     n_steps = dtheta_b.shape[0]
     n_checks = check_idx.shape[0]
     keep_r = out_r.shape[0] > 0
@@ -261,10 +268,22 @@ def strapdown_history(
             by += s_a * gen_a.standard_normal()
             bz += s_a * gen_a.standard_normal()
         # ---- one mechanization step (attitude, velocity, position, vertical channel, gravity)
-        (c00, c01, c02, c10, c11, c12, c20, c21, c22, rx, ry, rz, vx, vy, vz, gx, gy, gz) = advance(
-            c00, c01, c02, c10, c11, c12, c20, c21, c22, rx, ry, rz, vx, vy, vz, gx, gy, gz,
-            ax, ay, az, bx, by, bz, dt, gm, omega, radius, surface,
-        )  # fmt: skip
+        if normal is None:
+            (c00, c01, c02, c10, c11, c12, c20, c21, c22, rx, ry, rz, vx, vy, vz, gx, gy, gz) = advance(
+                c00, c01, c02, c10, c11, c12, c20, c21, c22, rx, ry, rz, vx, vy, vz, gx, gy, gz,
+                ax, ay, az, bx, by, bz, dt, gm, omega, radius, surface,
+            )  # fmt: skip
+        else:  # draped: the step free, then held to the ground under the truth, gravity there
+            (c00, c01, c02, c10, c11, c12, c20, c21, c22, rx, ry, rz, vx, vy, vz, gx, gy, gz) = advance(
+                c00, c01, c02, c10, c11, c12, c20, c21, c22, rx, ry, rz, vx, vy, vz, gx, gy, gz,
+                ax, ay, az, bx, by, bz, dt, gm, omega, radius, False,
+            )  # fmt: skip
+            if surface:
+                rx, ry, rz, vx, vy, vz = ground(
+                    rx, ry, rz, vx, vy, vz, r_true[k + 1, 0], r_true[k + 1, 1], r_true[k + 1, 2],
+                    normal[k + 1, 0], normal[k + 1, 1], normal[k + 1, 2], omega,
+                )  # fmt: skip
+                gx, gy, gz = gravity(rx, ry, rz, gm)
     for v in range(3):
         # the horizontal maximum's value is hypot at its sample (as error_extrema reports it)
         stat_f[v, 3] = horizontal_value(stat_f[v])

@@ -67,6 +67,21 @@ navigated up ``u_nav = r/|r|``. Linearising about the truth (``|r_true| = rho``,
 This is a linear map ``T_k`` applied after every step (the identity in ``"free"`` mode).
 It assumes the truth keeps the constraint radius (``|r_true| = |r_true[0]|``, the
 constant-height tracks of :mod:`lunarnav.core.tracks`), as the mechanization does.
+
+On a draped track the mechanization holds to the ground under the truth instead
+(:mod:`lunarnav.core.strapdown`, vertical channel: ``|r| - G.r = rho`` with
+``G = u - N``, ``N = n / (n.u)``, ``n`` the ground's unit normal,
+:func:`lunarnav.core.tracks.ground_normal`). Linearised: ``|r + dr| - G.(r + dr) =
+rho + N.dr + O(dr^2)`` and the scaling moves ``dr`` along ``u``, so
+``dr <- Pi dr`` with ``Pi = I - u N^T`` (the error along the ground's normal is removed
+radially; ``P Pi = P``). The velocity loses its component along ``m = r/|r| - G``
+(``m = N`` at the truth, ``|N|^2 = 1/(n.u)^2``, ``dm = P dr / rho``), and with
+``v_rel . N = 0``::
+
+    dv_rel <- (I - n n^T) dv_rel - (n.u) n (v_rel^T P dr) / rho
+    dv     <- (I - n n^T) dv + (n n^T [w x] Pi - (n.u) n v_rel^T P / rho) dr
+
+which is the sphere's map above when ``n = u`` (:func:`surface_projection` with ``ground``).
 Free mode keeps the unstable vertical channel: ``dh`` grows like
 ``cosh(sqrt(2g/R) t)``, time constant ``1/OMEGA_VERTICAL = sqrt(R/2g)`` = 731 s (about
 12 min), so it is meaningful for short runs only.
@@ -116,6 +131,7 @@ from lunarnav.core.gravity import gravity_i, point_mass_gradient
 from lunarnav.core.initial_knowledge import initial_columns
 from lunarnav.core.jit import njit
 from lunarnav.core.navigation_errors import C_ni_along
+from lunarnav.core.tracks import ground_normal
 
 __all__ = [
     "LinCov",
@@ -290,7 +306,7 @@ def _sensor_sensitivity(dtheta, dv, dt):
     return H
 
 
-def step_matrices(track, vertical="surface"):
+def step_matrices(track, vertical="surface", ground=False):
     """Per-step linear maps of the error state along a track.
 
     ``n_{k+1} = A[k] n_k + B[k] [e_g; e_a]_k`` for the navigation error
@@ -303,6 +319,11 @@ def step_matrices(track, vertical="surface"):
     track : lunarnav.core.tracks.Track
         ``n_time`` samples, ``n_steps = n_time - 1`` intervals.
     vertical : {"surface", "free"}
+    ground : bool
+        On a draped track, the surface mode's hold to the ground under the truth, as the
+        IMU-only Monte Carlo (:mod:`lunarnav.core.strapdown`) and this module's covariance
+        analyses hold it; False (default): the sphere, as the aided filter and its closed-loop
+        Monte Carlo (:mod:`lunarnav.aiding`) still hold it. Ignored on the smooth sphere.
 
     Returns
     -------
@@ -342,16 +363,21 @@ def step_matrices(track, vertical="surface"):
     H = _sensor_sensitivity(dth, dvb, dt)
     if vertical == "free":
         return Phi, Bm, H
-    T = surface_projection(track)
+    T = surface_projection(track, ground)
     return T @ Phi, T @ Bm, H
 
 
-def surface_projection(track):
+def surface_projection(track, ground=False):
     """Linearised surface constraint ``T_k`` (n_steps, 9, 9) applied after step k -> k+1.
 
     ``dr <- P dr``; ``dv <- P dv + (u u^T [w x] P - u v_rel^T P / rho) dr``; ``psi``
     unchanged; ``u``, ``rho``, ``v_rel`` of the truth at sample k+1 (module docstring).
+    With ``ground`` on a draped track, the ground's: ``dr <- Pi dr``,
+    ``dv <- (I - n n^T) dv + (n n^T [w x] Pi - (n.u) n v_rel^T P / rho) dr``.
     """
+    normal = ground_normal(track) if ground else None
+    if normal is not None:
+        return _ground_projection(track, normal[1:])
     r = track.r_i[1:]
     rho = np.linalg.norm(r, axis=-1)
     u = r / rho[:, None]
@@ -366,6 +392,27 @@ def surface_projection(track):
     T[:, 6:9, 6:9] = np.eye(3)
     uuT = u[:, :, None] * u[:, None, :]
     T[:, 3:6, 0:3] = uuT @ W @ P - (u[:, :, None] * (v_rel[:, None, :] @ P)) / rho[:, None, None]
+    return T
+
+
+def _ground_projection(track, n):
+    """:func:`surface_projection` on a draped track, ``n`` (n_steps, 3) the ground normals at k+1."""
+    r = track.r_i[1:]
+    rho = np.linalg.norm(r, axis=-1)
+    u = r / rho[:, None]
+    nu = np.sum(n * u, axis=-1)
+    w = np.array([0.0, 0.0, OMEGA_MOON])
+    v_rel = track.v_i[1:] - np.cross(w, r)
+    eye = np.eye(3)
+    P = eye - u[:, :, None] * u[:, None, :]
+    Pi = eye - u[:, :, None] * (n / nu[:, None])[:, None, :]
+    nnT = n[:, :, None] * n[:, None, :]
+    T = np.zeros((r.shape[0], 9, 9))
+    T[:, 0:3, 0:3] = Pi
+    T[:, 3:6, 3:6] = eye - nnT
+    T[:, 6:9, 6:9] = eye
+    vP = v_rel[:, None, :] @ P  # (n, 1, 3)
+    T[:, 3:6, 0:3] = nnT @ skew(w) @ Pi - (nu / rho)[:, None, None] * n[:, :, None] * vP
     return T
 
 
@@ -574,7 +621,7 @@ def _run(track, spec, vertical, decimate_s):
     dec = _decimation(track, decimate_s)
     n_time = track.t.size
     dt = float(track.dt)
-    A, B, H = step_matrices(track, vertical)
+    A, B, H = step_matrices(track, vertical, ground=True)  # a draped track: as the Monte Carlo
     A = np.ascontiguousarray(A)
     B = np.ascontiguousarray(B)
     Cni = np.ascontiguousarray(C_ni_along(track))

@@ -26,6 +26,29 @@ Moon-relative velocity ``v - w_im x r`` (along the navigated up) is removed. The
 remaining horizontal channels are Schuler-tuned (period ``2 pi sqrt(R/g)`` =
 108.3 min on the Moon).
 
+On a track draped on terrain (a :class:`lunarnav.core.tracks.Relief`) the rover is on the
+ground, not on a sphere: after every step the navigated position is held to the ground under
+the truth, linearised there (:func:`lunarnav.core._mechanization.ground`). With ``p`` the true
+position at the step's end, ``u = p / |p|``, ``n`` the ground's unit normal there
+(:func:`lunarnav.core.tracks.ground_normal`) and ``G = u - n / (n . u)`` the ground's gradient
+(horizontal, metres of height per metre), the hold surface is ``|r| - G . r = |p|``: the sphere
+through ``p`` tilted by the slope, a height above ``|p|`` of ``G`` times the horizontal offset,
+which is the DEM's height ``h(x + dx) = h(x) + grad h . dx`` to first order (heights are radial
+on a DEM, so the sphere's own curvature is kept: on flat ground, ``n = u``, this is the sphere
+hold of radius ``|p|``). The position is scaled radially onto it, ``r <- s r`` with
+``s = |p| / (|r| - G . r)`` (``s = 1`` exactly at ``r = p``, so a perfect IMU stays on the
+truth), and the Moon-relative velocity loses its component along the surface's normal at the
+new ``r``, ``r / |r| - G`` (the truth's velocity is tangent to the ground). What it leaves out
+is the relief's curvature: under a horizontal error ``d`` the DEM departs from the hold
+surface by ``d^T K d / 2``, ``K`` the Hessian of the smoothed height (along the path
+``h'' / k^2``, ``k`` metres of path per radian; the smoothing over the finest cell, >= 40 m,
+bounds it). On the traverse at Connecting Ridge (``lunarnav.terrain.drape.TRAVERSE``, 40-m
+smoothing) ``max |h''/k^2| = 1.0e-3 /m`` (rms 4.0e-4 /m) and the cross slope's rate along the
+path up to 1.2e-3 /m, so 0.05 m at 10 m of horizontal error and 5 m at 100 m; at the paper
+IMU's kilometres the held height is the ground's tangent extrapolated, not the DEM under the
+navigated point (docs/physics.md#surface-mode). The core layer knows no DEM: the truth and its
+ground normal are all it reads.
+
 ``"free"``: pure free inertial. The vertical channel is unstable: a height error
 ``dh`` feeds back through the gravity gradient ``2 g / R`` so errors grow like
 ``cosh(sqrt(2 g / R) t)``, time constant ``sqrt(R / 2g)`` = 731 s (about 12 min)
@@ -68,6 +91,7 @@ from lunarnav.core.frames import rotvec_to_dcm
 from lunarnav.core.gravity import gravity_i
 from lunarnav.core.initial_knowledge import sample_initial_errors
 from lunarnav.core.navigation_errors import ERROR_VARIABLES, C_ni_along, checkpoint_index, enu_errors
+from lunarnav.core.tracks import ground_normal
 
 __all__ = [
     "Propagation",
@@ -563,6 +587,27 @@ def _hold_radius(track):
     return float(np.linalg.norm(track.r_i[0]))
 
 
+def _hold_normal(track, vertical):
+    """The ground normal (n_time, 3) a surface-held draped track is held to; None: the sphere."""
+    normal = ground_normal(track) if vertical == "surface" else None
+    return None if normal is None else np.ascontiguousarray(normal)
+
+
+def _ground(r, v, p, n):
+    """Ground hold (module docstring) of (n_hist, 3) navigated ``r, v`` in place; truth ``p``,
+    unit normal ``n`` (3,). The numpy twin of :func:`lunarnav.core._mechanization.ground`."""
+    w = np.array([0.0, 0.0, OMEGA_MOON])
+    rho = np.linalg.norm(p)
+    u = p / rho
+    G = u - n / (n @ u)
+    nr = np.linalg.norm(r, axis=-1, keepdims=True)
+    m = r / nr - G
+    r *= rho / (nr - r @ G[:, None])
+    v_rel = v - np.cross(w, r)
+    v_rel -= np.sum(v_rel * m, axis=-1, keepdims=True) / np.sum(m * m, axis=-1, keepdims=True) * m
+    v[...] = v_rel + np.cross(w, r)
+
+
 def _surface(r, v, radius):
     """Surface constraint on (n, 3) navigated inertial position and velocity (in place)."""
     w = np.array([0.0, 0.0, OMEGA_MOON])
@@ -580,6 +625,7 @@ def _propagate_numpy(track, errors, noise, dt, vertical, start=None):
     n_time = track.t.size
     dth, dvm = _imu.corrupt(track.dtheta_b, track.dv_b, errors, noise, dt)
     radius = _hold_radius(track)
+    normal = _hold_normal(track, vertical)
     r, v, C = _initial_state(track, errors, start)
     r, v = r.copy(), v.copy()
     R_hist = np.empty((n_hist, n_time, 3))
@@ -595,7 +641,9 @@ def _propagate_numpy(track, errors, noise, dt, vertical, start=None):
         v_new = v + dv_i + 0.5 * dt * (g + g_p)
         r = r + 0.5 * dt * (v + v_new)
         v = v_new
-        if vertical == "surface":
+        if normal is not None:
+            _ground(r, v, track.r_i[k + 1], normal[k + 1])
+        elif vertical == "surface":
             _surface(r, v, radius)
         g = gravity_i(r)
         R_hist[:, k + 1], V_hist[:, k + 1], C_hist[:, k + 1] = r, v, C
@@ -631,6 +679,8 @@ def _propagate_numba(track, errors, noise, dt, vertical, n_threads, sinks, truth
         return empty if x is None else np.ascontiguousarray(x[i], dtype=np.float64)
 
     radius = _hold_radius(track)
+    normal = _hold_normal(track, vertical)
+    ground = () if normal is None else (normal,)  # omitted: the sphere's compiled kernel
     model, seed = draw if draw is not None else (None, None)
     s_g = model.gyro_arw * math.sqrt(dt) if model is not None else 0.0  # as imu.sample_noise scales
     s_a = model.accel_vrw * math.sqrt(dt) if model is not None else 0.0
@@ -664,6 +714,7 @@ def _propagate_numba(track, errors, noise, dt, vertical, n_threads, sinks, truth
             radius,
             vertical == "surface",
             *sinks.args(i),
+            *ground,
         )
 
     workers = min(n_threads or os.cpu_count() or 1, max(n_hist, 1))

@@ -145,6 +145,7 @@ __all__ = [
     "path_span",
     "path_vectors",
     "path_sine",
+    "ground_normal",
 ]
 
 #: Allowed values of :attr:`TrackSpec.kind`.
@@ -590,6 +591,19 @@ def path_vectors(spec: TrackSpec, theta) -> tuple:
 def path_sine(spec: TrackSpec) -> float:
     """``sin(rho)`` of the path's circle: its length per radian of ``theta`` on a unit sphere."""
     return _geometry(spec).sr
+
+
+def ground_normal(track) -> np.ndarray | None:
+    """Unit normal of the ground under a draped track's truth, inertial frame, (n, 3); ``None``
+    on the smooth sphere (no :class:`Relief`).
+
+    The case's ``z`` axis of a draped track is the normal of the surface the truth drives on
+    (:func:`_draped_path`; the straight track's turn yaws the case about it), so this is the
+    third column of ``C_ib``. The truth's Moon-relative velocity is perpendicular to it.
+    """
+    if track.relief is None:
+        return None
+    return track.C_ib[:, :, 2]
 
 
 # --------------------------------------------------------------------------- track
