@@ -160,12 +160,22 @@ scenarios:
     tracks: [circle-connecting-ridge, straight-connecting-ridge]
     epoch: "2026-01-28T10:00:00Z"
     sky: true
-  # The draped traverse, its first hour with the vertical channel free: the surface-held channel
-  # still holds to a sphere, not to the DEM (37 m vertical over the 6-h traverse, docs/physics.md).
+  # The draped traverse, its first hour with the vertical channel free: the scenario of the
+  # DEM-height aiding case (traverse-dem below; the aided filter still holds a surface-held
+  # channel to a sphere, the DEM heights hold the vertical there).
   traverse-connecting-ridge:
     tracks: [traverse-connecting-ridge]
     duration_h: 1
     vertical: free
+    histories: 2
+    histories_per_job: 2
+    epoch: "2026-01-28T10:00:00Z"
+  # The draped traverse over its 6 h with the vertical channel held to the ground under the
+  # truth (docs/physics.md#surface-mode-terrain; the sphere of the start's radius erred by 37 m
+  # with a perfect IMU, the ground 13 um). The paper's IMU: LinCov 1-sigma up 100/196/170 m at
+  # 1/3/6 h, the ground's slope (to 9 deg) times 1.3-1.6 km of horizontal error.
+  traverse-connecting-ridge-6h:
+    tracks: [traverse-connecting-ridge]
     histories: 2
     histories_per_job: 2
     epoch: "2026-01-28T10:00:00Z"

@@ -1,6 +1,6 @@
 """The surface-held vertical channel on a draped track holds to the ground, not to a sphere.
 
-docs/physics.md#surface-mode, :mod:`lunarnav.core.strapdown` (vertical channel): after every
+docs/physics.md#surface-mode-terrain, :mod:`lunarnav.core.strapdown` (vertical channel): after every
 step the navigated position is scaled radially onto ``|r| - G . r = |p|`` (``p`` the true
 position, ``G = u - n / (n . u)`` the ground's gradient from its unit normal ``n``), the DEM's
 height linearised about the truth, and the Moon-relative velocity loses its component along

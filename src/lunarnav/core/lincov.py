@@ -106,7 +106,7 @@ Outputs (:class:`LinCov`) are in the true local ENU frame, matching
 the inertial error state above (names :attr:`LinCov.state_names`) and
 :func:`enu_covariance` rotates its navigation block to ENU.
 
-Why one module (about 860 lines)
+Why one module (about 940 lines)
 --------------------------------
 It is one concept: the first-order error model of one mechanization. The step matrices
 (:func:`step_matrices`, :func:`discrete_transition`, :func:`surface_projection`), the

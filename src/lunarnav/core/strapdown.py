@@ -42,12 +42,12 @@ new ``r``, ``r / |r| - G`` (the truth's velocity is tangent to the ground). What
 is the relief's curvature: under a horizontal error ``d`` the DEM departs from the hold
 surface by ``d^T K d / 2``, ``K`` the Hessian of the smoothed height (along the path
 ``h'' / k^2``, ``k`` metres of path per radian; the smoothing over the finest cell, >= 40 m,
-bounds it). On the traverse at Connecting Ridge (``lunarnav.terrain.drape.TRAVERSE``, 40-m
+bounds it). On the traverse at Connecting Ridge (docs/physics.md, the traverse preset; 40-m
 smoothing) ``max |h''/k^2| = 1.0e-3 /m`` (rms 4.0e-4 /m) and the cross slope's rate along the
 path up to 1.2e-3 /m, so 0.05 m at 10 m of horizontal error and 5 m at 100 m; at the paper
 IMU's kilometres the held height is the ground's tangent extrapolated, not the DEM under the
-navigated point (docs/physics.md#surface-mode). The core layer knows no DEM: the truth and its
-ground normal are all it reads.
+navigated point (docs/physics.md#surface-mode-terrain). The core layer knows no DEM: the
+truth and its ground normal are all it reads.
 
 ``"free"``: pure free inertial. The vertical channel is unstable: a height error
 ``dh`` feeds back through the gravity gradient ``2 g / R`` so errors grow like

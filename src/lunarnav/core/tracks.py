@@ -107,7 +107,7 @@ has not quite stopped: within +/- 30 s of the leg end ``|v| <= vmax sin(pi 30 / 
 ~ 0.04 m/s``. The rover therefore creeps up to, and back from, the end point while it
 turns, and the heading (of the case x axis) differs from the course during the turn.
 
-Why one module (about 1,020 lines)
+Why one module (about 1,040 lines)
 ----------------------------------
 It is one concept: the closed-form motion of a rover along one circle on the sphere. The
 presets and their specification (``TrackSpec``), the speed profiles and the stops (the
