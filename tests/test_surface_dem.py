@@ -21,7 +21,7 @@ import pytest
 from scipy.stats import chi2
 
 from lunarnav.core import imu, lincov, strapdown, tracks
-from lunarnav.core.constants import OMEGA_MOON, R_MOON
+from lunarnav.core.constants import OMEGA_MOON, OMEGA_SCHULER, R_MOON
 from lunarnav.core.navigation_errors import C_ni_along
 from lunarnav.terrain import drape as D
 
@@ -102,6 +102,36 @@ def test_on_a_plane_the_up_error_is_the_slope_times_the_horizontal_error(slope, 
     assert np.all(np.abs(vnorm) <= 1.01 * speed * np.sqrt(horizontal2) / rho + 1e-12)
 
 
+def _period(t, x):
+    """Period [s] of an oscillation from its first two zero crossings (linear interpolation)."""
+    k = np.flatnonzero(np.sign(x[1:]) != np.sign(x[:-1]))[:2]
+    t0, t1 = t[k] + x[k] / (x[k] - x[k + 1]) * (t[k + 1] - t[k])
+    return 2.0 * (t1 - t0)
+
+
+@pytest.mark.parametrize("deg", [10.0, 20.0])
+def test_on_a_slope_the_schuler_period_along_it_is_longer(deg):
+    # held to a plane tilted by theta, a position error x along the slope rises by x sin(theta):
+    # the gravity gradient (g/R)(3 u u^T - I) projected on the plane gives
+    # x'' = -(g/R)(cos^2 - 2 sin^2) x, so the Schuler period along the slope is
+    # T_s / sqrt(1 - 3 sin^2 theta) (113.6 min at 10 deg, 134.4 min at 20 deg) and across it
+    # T_s = 108.3 min, as on the sphere (docs/physics.md#surface-mode-terrain)
+    th = np.radians(deg)
+    D_s = 4 * 3600.0
+    spec = tracks.preset("static", heading=0.0, duration=D_s)  # forward north
+    tr = tracks.make_track(spec, tracks.time_grid(D_s, 1.0), relief=_plane(np.tan(th), 0.0))
+    C_in = C_ni_along(tr)[0].T
+    T_s = 2.0 * np.pi / OMEGA_SCHULER
+    for axis, dr_n, expected in (
+        (1, [0.0, 100.0, 0.0], T_s / np.sqrt(1.0 - 3.0 * np.sin(th) ** 2)),
+        (0, [100.0, 0.0, 0.0], T_s),
+    ):
+        dr = np.array([dr_n]) @ C_in.T
+        start = (dr, np.cross(W, dr), np.zeros((1, 3)))
+        res = strapdown.propagate_errors(tr, *_perfect(tr), vertical="surface", start=start)
+        assert _period(tr.t, res.position_error[0, :, axis]) == pytest.approx(expected, rel=1e-4)
+
+
 def test_on_flat_ground_the_hold_is_the_spheres():
     # a draped track on a flat relief is the smooth track (to a few ulps, docs/physics.md,
     # tracks on terrain) and the ground normal is up: the ground hold is the sphere hold of
@@ -123,6 +153,7 @@ def test_lincov_ground_projection_is_the_linearised_hold(traverse_1h):
     # LinCov's T_k, at samples where the ground is sloped and the rover moves
     tr = traverse_1h
     T = lincov.surface_projection(tr, ground=True)
+    A = lincov.step_matrices(tr, "surface", ground=True)[0]
     n = tracks.ground_normal(tr)
     for k in (600, 1800, 3000):
         p, v, nk = tr.r_i[k + 1], tr.v_i[k + 1], n[k + 1]
@@ -139,6 +170,9 @@ def test_lincov_ground_projection_is_the_linearised_hold(traverse_1h):
             J[:, j] = (cols[0] - cols[1]) / (2.0 * h)
         np.testing.assert_allclose(J, T[k, 0:6, 0:6], rtol=0, atol=2e-7)
         assert np.abs(T[k, 0:3, 0:3] - lincov.surface_projection(tr)[k, 0:3, 0:3]).max() > 1e-2
+        # the one-step transition holds as the covariance analysis does
+        F = lincov.discrete_transition(tr, k, "surface")
+        np.testing.assert_allclose(F[:9, :9], A[k], rtol=1e-12, atol=1e-15)
 
 
 def test_the_smooth_sphere_ignores_ground():

@@ -424,7 +424,7 @@ def discrete_transition(track, k, vertical="free"):
     F : array (30, 30)
         ``[[A_k, B_k H_k], [0, I]]``.
     """
-    A, B, H = step_matrices(_Slice(track, k), vertical)
+    A, B, H = step_matrices(_Slice(track, k), vertical, ground=True)  # as the Monte Carlo
     F = np.eye(_N_NAV + _N_PAR)
     F[:9, :9] = A[0]
     F[:9, 9:] = B[0] @ H[0]
@@ -442,6 +442,7 @@ class _Slice:
         self.C_ib = track.C_ib[k : k + 2]
         self.dtheta_b = track.dtheta_b[k : k + 1]
         self.dv_b = track.dv_b[k : k + 1]
+        self.relief = track.relief
 
 
 def continuous_matrix(C_ib, w_ib_b, f_b, r_i):
