@@ -2,7 +2,7 @@
 #
 #   snakemake --cores 2 --configfile config/extras.yaml
 #
-# runs the default study plus what is below (229 more jobs, 355 in all, as `snakemake -n -F`
+# runs the default study plus what is below (247 more jobs, 373 in all, as `snakemake -n -F`
 # counts them on 2026-12-25; on 2026-12-15 the 206 jobs of that day took 6 min 48 s on 2 idle
 # cores from an empty results/; with a target, put the target before --configfile, which
 # takes every word after it as a file). They are not in the default run to keep it to a few
@@ -173,7 +173,8 @@ scenarios:
   # The draped traverse over its 6 h with the vertical channel held to the ground under the
   # truth (docs/physics.md#surface-mode-terrain; the sphere of the start's radius erred by 37 m
   # with a perfect IMU, the ground 13 um). The paper's IMU: LinCov 1-sigma up 100/196/170 m at
-  # 1/3/6 h, the ground's slope (to 9 deg) times 1.3-1.6 km of horizontal error.
+  # 1/3/6 h, the ground's slope (to 9 deg) times 1.3-1.6 km of horizontal error. Its 12 jobs
+  # took 43 s of CPU in all (their benchmark files, 2026-12-25, loaded machine).
   traverse-connecting-ridge-6h:
     tracks: [traverse-connecting-ridge]
     histories: 2
