@@ -36,12 +36,22 @@ import numpy as np
 from lunarnav.core.constants import R_EARTH, R_MOON, R_SUN
 from lunarnav.core.errors import ConfigError
 from lunarnav.core.jit import njit
-from lunarnav.terrain.farfield import FAR_SPACING, R_NEAR, combine, far_field, near_field
+from lunarnav.terrain.farfield import FAR_SPACING, R_NEAR, FarRays, combine, moved, near_ranges, near_rays
 from lunarnav.terrain.grid import lat_lon
-from lunarnav.terrain.horizon import horizon_mask
+from lunarnav.terrain.horizon import N_AZIMUTH, HorizonMask
 from lunarnav.terrain.visibility import DISCS, angles, apparent_radius, blocked_by_terrain
 
-__all__ = ["TerrainOption", "TrackMasks", "track_masks", "blocked", "sunlit"]
+__all__ = [
+    "TerrainOption",
+    "TrackMasks",
+    "MaskPoint",
+    "parallax_window",
+    "far_window",
+    "far_missing",
+    "track_masks",
+    "blocked",
+    "sunlit",
+]
 
 _RADII = {"earth": R_EARTH, "sun": R_SUN}
 WHERE = "config.sky.terrain"
@@ -62,24 +72,30 @@ class TerrainOption:
 
 @dataclass(frozen=True, eq=False)
 class TrackMasks:
-    """The cached masks of a track and, per sample, the index of the mask it uses."""
+    """The cached masks of a track and, per sample, the index of the mask it uses.
 
-    masks: tuple  # of lunarnav.terrain.horizon.HorizonMask
+    The masks are computed azimuth column by column as the sky asks for them
+    (:class:`MaskPoint`, :class:`_Columns`): only the horizon at infinity and the beacons'
+    range profiles at the bins the sources cross are kept, each bit for bit the full mask's.
+    """
+
+    masks: tuple  # of MaskPoint (a lunarnav.terrain.horizon.HorizonMask computed on demand)
     index: np.ndarray  # (n,) int, non-decreasing: mask j serves the samples points[j]:points[j + 1]
     points: np.ndarray  # (n_masks,) int, the sample of each mask point
+    columns: object = None  # the _Columns computing and keeping the masks' columns
 
     @functools.cached_property
     def observers(self) -> np.ndarray:
         """(n_masks, 3) [m] every mask's Moon-fixed observer position."""
         return np.stack([m.C_mn[:, 2] * m.observer_radius for m in self.masks])
 
-    @functools.cached_property
+    @property
     def horizons(self) -> np.ndarray:
-        """(n_masks, n_az) [rad] every mask's horizon at infinity (all on the same azimuth bins)."""
-        az = self.masks[0].azimuth
-        if any(len(m.azimuth) != len(az) or m.azimuth[0] != az[0] for m in self.masks):
-            raise ValueError("TrackMasks: masks on different azimuth bins")
-        return np.stack([m.horizon for m in self.masks])
+        """(n_masks, n_az) [rad] every mask's horizon at infinity (all bins: the whole masks' cost)."""
+        cols = np.arange(self.columns.n_az)
+        for j in range(len(self.masks)):
+            self.columns.ensure(j, cols)
+        return self.columns.horizon
 
     def slices(self):
         """``(j, slice)`` of the samples each mask serves (contiguous: ``index`` is non-decreasing)."""
@@ -89,6 +105,379 @@ class TrackMasks:
     def _slices(self):
         ends = np.append(self.points[1:], len(self.index))
         return [(j, slice(int(a), int(b))) for j, (a, b) in enumerate(zip(self.points, ends))]
+
+
+#: The span [m] of the Moon's terrain heights about ``R_MOON`` held by a bound (its lowest
+#: point, in the South Pole-Aitken basin, about 9.1 km below, its highest about 10.8 km above)
+#: and the most its terrain lies below ``R_MOON``.
+RELIEF_SPAN = 21e3
+RELIEF_LOW = 10e3
+#: Slack [rad] on the angles compared in the window (their roundings are ~1e-15).
+_SLACK = 1e-9
+
+
+def parallax_window(far, C, observer):
+    """How far an anchor ray's far points can move in azimuth seen from ``observer`` in frame ``C``.
+
+    :func:`lunarnav.terrain.farfield.combine` moves each anchor ray's band point to its
+    azimuth m_r seen from ``observer`` (3,) [m] in the frame ``C`` and interpolates, per band,
+    between the two rays whose m_r bracket each near azimuth. The anchor ray's own direction
+    has the azimuth g_r there, and every point of its far half-plane (horizontal distance at
+    least ``rho = (R_MOON - RELIEF_LOW) sin(r_near / R_MOON)`` from the anchor's vertical,
+    height within ``RELIEF_SPAN`` of it) is seen within ``shift = asin(k tan(tau) + D / (rho
+    cos(tau)))`` of g_r: D the distance between the observers, tau the angle between their
+    verticals, k the largest vertical-to-horizontal ratio of such a point (the vertical's tilt
+    leans it by ``tan(tau)`` per unit height, the observer's offset by at most ``D / rho``).
+
+    Returns ``g`` (n_rays,) [rad], ``shift`` [rad] (``inf``: no bound) and ``gap`` [rad], the
+    largest step between neighbouring g_r.
+    """
+    dirs = np.cos(far.azimuth)[:, None] * far.C_mn[:, 1] + np.sin(far.azimuth)[:, None] * far.C_mn[:, 0]
+    e = dirs @ C
+    g = np.mod(np.arctan2(e[:, 0], e[:, 1]), 2.0 * math.pi)
+    gs = np.sort(g)
+    gap = max(float(np.max(np.diff(gs))), float(gs[0] + 2.0 * math.pi - gs[-1]))
+    tau = math.acos(min(max(float(C[:, 2] @ far.C_mn[:, 2]), -1.0), 1.0))
+    rho = (R_MOON - RELIEF_LOW) * math.sin(far.r_near / R_MOON)
+    height = abs(float(np.linalg.norm(observer)) - R_MOON) + abs(far.H0 - R_MOON)
+    k = (RELIEF_SPAN + height) / rho + math.tan(0.5 * far.range[-1] / R_MOON)
+    x = k * math.tan(tau) + float(np.linalg.norm(observer - far.observer)) / (rho * math.cos(tau))
+    return g, (math.asin(x) if x < 0.7 else math.inf), gap
+
+
+@njit(cache=True)
+def _first_window(g, width, azimuth):
+    """Rays (bool (n,)) whose g [rad] lies within ``width`` of one of ``azimuth`` (circularly)."""
+    n = g.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    for r in range(n):
+        for a in azimuth:
+            if abs((g[r] - a + math.pi) % (2.0 * math.pi) - math.pi) <= width:
+                out[r] = True
+                break
+    return out
+
+
+@njit(cache=True)
+def _missing(g, shift, computed, seen_az, azimuth, slack):
+    """:func:`far_missing`'s rays (bool (n,)); all if no arc is narrower than the circle."""
+    n = g.shape[0]
+    two_pi = 2.0 * math.pi
+    need = np.zeros(n, dtype=np.bool_)
+    for a in azimuth:
+        lo = 0.0
+        hi = 0.0
+        for b in range(seen_az.shape[0]):
+            behind = math.inf
+            ahead = math.inf
+            for r in range(seen_az.shape[1]):
+                d = (a - seen_az[b, r]) % two_pi
+                e = (seen_az[b, r] - a) % two_pi
+                if e == 0.0:
+                    e = two_pi
+                behind = min(behind, d)
+                ahead = min(ahead, e)
+            lo = max(lo, behind)
+            hi = max(hi, ahead)
+        if lo + hi + 2.0 * shift >= two_pi - slack:
+            need[:] = True
+            break
+        for r in range(n):
+            o = (g[r] - a + math.pi) % two_pi - math.pi
+            if o >= -(lo + shift) - slack and o <= hi + shift + slack:
+                need[r] = True
+    for r in range(n):
+        if computed[r]:
+            need[r] = False
+    return need
+
+
+def far_window(g, shift, gap, azimuth):
+    """The anchor rays (indices) to compute first for the near ``azimuth`` (m,): g within ``shift + 2 gap``.
+
+    Among them, for each near azimuth a, one ray's g lies in ``[a - shift - gap, a - shift]``,
+    so its point is seen at or before a (:func:`parallax_window`); :func:`far_missing` then
+    says which further rays can still fall between the bracketing ones.
+    """
+    if not math.isfinite(shift) or 2.0 * (shift + 2.0 * gap) >= math.pi:
+        return np.arange(len(g))
+    az = np.ascontiguousarray(azimuth, dtype=float)
+    return np.flatnonzero(_first_window(g, shift + 2.0 * gap + _SLACK, az))
+
+
+def far_missing(g, shift, computed, seen_az, azimuth):
+    """The rays not in ``computed`` that may bracket a near azimuth in some band (indices).
+
+    ``seen_az`` (n_bands, k) the moved azimuths of the ``computed`` rays
+    (:func:`lunarnav.terrain.farfield.moved`). For each near azimuth a and band, the computed
+    ray seen last at or before a (searchsorted's side: at a counts as before) is ``lo``
+    behind, the first after it ``hi`` ahead; another ray brackets a closer only if its
+    point is seen within ``[a - lo, a + hi]``, so only if its g lies within ``shift`` of that
+    arc. Those rays with the computed ones hold, in every band, the two the whole far field
+    brackets each near azimuth with (ties of moved azimuths aside), so :func:`combine` on
+    them gives the whole mask's columns bit for bit.
+    """
+    n = len(g)
+    done = np.zeros(n, dtype=bool)
+    done[computed] = True
+    if not math.isfinite(shift):
+        return np.flatnonzero(~done)
+    az = np.ascontiguousarray(azimuth, dtype=float)
+    return np.flatnonzero(_missing(g, shift, done, np.ascontiguousarray(seen_az), az, _SLACK))
+
+
+class _Columns:
+    """The masks of a track computed azimuth column by column (near rays and the anchors' far rays).
+
+    ``horizon[j, i]`` the horizon at infinity of mask j at bin i (NaN until asked for),
+    ``profiles[j][i]`` its range profile ``(elevation, reach)`` where a beacon asked for it.
+    Each column is the one the whole mask (:func:`lunarnav.terrain.farfield.combine` of
+    :func:`near_field` and :func:`far_field`, or :func:`horizon_mask` with ``r_near=None``)
+    has, bit for bit: its near ray is computed alone by the same kernel, and its far
+    interpolation reads the anchor rays :func:`far_window` and :func:`far_missing` return
+    (``tests/test_terrain_lazy.py``).
+    """
+
+    def __init__(self, option, sites, anchors, n_az, heights):
+        self.option = option
+        self.sites = sites  # per mask: (lat, lon, C_mn, anchor index or -1, near reach [m])
+        self.anchors = anchors  # FarRays
+        self.n_az = n_az
+        self.azimuth = (np.arange(n_az) + 0.5) * (2.0 * math.pi / n_az)
+        self.heights = heights  # terrain height [m] under each mask point
+        self.horizon = np.full((len(sites), n_az), np.nan)
+        self._have = np.zeros((len(sites), n_az), dtype=bool)
+        self.profiles = [dict() for _ in sites]
+        # the near fields' columns alone: a lower bound of the horizon, the profile below r_near
+        self.near_horizon = np.full((len(sites), n_az), np.nan)
+        self._have_near = np.zeros((len(sites), n_az), dtype=bool)
+        self.near_profiles = [dict() for _ in sites]
+        self._window = [None] * len(sites)
+        self.sources = option.stack.describe()
+
+    def _near(self, j, cols):
+        lat, lon, C, _, reach_m = self.sites[j]
+        o = self.option
+        H0 = R_MOON + self.heights[j] + o.height
+        rng = near_ranges(o.stack, reach_m)
+        az = self.azimuth[cols]
+        el, reach = near_rays(o.stack, C, H0, az, rng)
+        return HorizonMask(lat, lon, o.height, self.heights[j], C, az, rng, el, reach, self.sources)
+
+    def _geometry(self, j):
+        if self._window[j] is None:
+            C, a = self.sites[j][2], self.sites[j][3]
+            far = self.anchors[a]
+            obs = (R_MOON + self.heights[j] + self.option.height) * C[:, 2]
+            self._window[j] = (obs, *parallax_window(far, C, obs))
+        return self._window[j]
+
+    def compute_many(self, need):
+        """Columns of several masks, ``need`` {j: bin indices}: {j: (elevation (m, n_r), reach (m,))}.
+
+        The masks of one anchor share its far rays (computed in one call) and their moved
+        directions (:func:`lunarnav.terrain.farfield.moved`, stacked over the masks).
+        """
+        out = {}
+        groups = {}
+        for j, cols in need.items():
+            a = self.sites[j][3]
+            if a < 0:
+                near = self._near(j, cols)
+                out[j] = (near.elevation, near.reach)
+            else:
+                groups.setdefault(a, []).append(j)
+        for a, js in groups.items():
+            far = self.anchors[a]
+            geo = [self._geometry(j) for j in js]
+            rays = np.unique(
+                np.concatenate(
+                    [far_window(g, sh, gap, self.azimuth[need[j]]) for j, (_, g, sh, gap) in zip(js, geo)]
+                )
+            )
+            obs = np.stack([o for o, *_ in geo])[:, None, None, :]
+            C = np.stack([self.sites[j][2] for j in js])[:, None]
+            sub = far.field(far.ensure(rays))
+            seen = moved(sub, obs, C)
+            extra = [
+                far_missing(g, sh, rays, seen[0][m], self.azimuth[need[j]])
+                for m, (j, (_, g, sh, _)) in enumerate(zip(js, geo))
+            ]
+            extra = np.unique(np.concatenate(extra))
+            if len(extra):
+                rays = np.concatenate([rays, extra])
+                sub = far.field(far.ensure(rays))
+                seen = moved(sub, obs, C)
+            for m, j in enumerate(js):
+                comb = combine(self._near(j, need[j]), sub, (seen[0][m], seen[1][m]))
+                out[j] = (comb.elevation, comb.reach)
+        return out
+
+    def compute(self, j, cols):
+        """Mask j's columns ``cols`` (bin indices): elevation (m, n_r) [rad] and reach (m,)."""
+        return self.compute_many({j: np.asarray(cols, dtype=np.int64)})[j]
+
+    def ensure_many(self, asked, profile=False):
+        """Compute the columns ``asked`` {j: bin indices} not kept yet (range profiles too if ``profile``)."""
+        need = {}
+        for j, cols in asked.items():
+            cols = np.unique(np.asarray(cols, dtype=np.int64))
+            if profile:
+                cols = np.array([c for c in cols if c not in self.profiles[j]], dtype=np.int64)
+            else:
+                cols = cols[~self._have[j, cols]]
+            if len(cols):
+                need[j] = cols
+        for j, (el, reach) in self.compute_many(need).items():
+            cols = need[j]
+            self.horizon[j, cols] = el[np.arange(len(cols)), np.maximum(reach - 1, 0)]
+            self._have[j, cols] = True
+            if profile:
+                for c, row, r in zip(cols, el, reach):
+                    self.profiles[j][int(c)] = (row, int(r))
+
+    def ensure(self, j, cols, profile=False):
+        """:meth:`ensure_many` of one mask."""
+        self.ensure_many({j: cols}, profile)
+
+    def ensure_near_many(self, asked, profile=False):
+        """:meth:`ensure_many` of the near fields alone (``near_horizon``, ``near_profiles``).
+
+        The combined mask is the near one up to the near field's last sample and never lower
+        beyond it (:func:`lunarnav.terrain._horizon_kernel.merge_far`: a running maximum from
+        the near horizon on), so the near horizon bounds the horizon from below and the near
+        profile is the profile there. With ``r_near=None`` the near field is the whole mask.
+        """
+        for j, cols in asked.items():
+            cols = np.unique(np.asarray(cols, dtype=np.int64))
+            if profile:
+                cols = np.array([c for c in cols if c not in self.near_profiles[j]], dtype=np.int64)
+            else:
+                cols = cols[~self._have_near[j, cols]]
+            if not len(cols):
+                continue
+            near = self._near(j, cols)
+            h = near.elevation[np.arange(len(cols)), np.maximum(near.reach - 1, 0)]
+            self.near_horizon[j, cols] = h
+            self._have_near[j, cols] = True
+            full = self.sites[j][3] < 0
+            if full:
+                self.horizon[j, cols] = h
+                self._have[j, cols] = True
+            if profile:
+                for c, row, r in zip(cols, near.elevation, near.reach):
+                    self.near_profiles[j][int(c)] = (row, int(r))
+                    if full:
+                        self.profiles[j][int(c)] = (row, int(r))
+
+    def n_near(self, j):
+        """The number of mask j's near range samples."""
+        return len(near_ranges(self.option.stack, self.sites[j][4]))
+
+    def ranges(self, j):
+        """Mask j's range samples [m] (its near ones, then the anchor's far ones beyond)."""
+        _, _, _, a, reach_m = self.sites[j]
+        near = near_ranges(self.option.stack, reach_m)
+        if a < 0:
+            return near
+        far = self.anchors[a].range
+        return np.concatenate([near, far[int(np.searchsorted(far, near[-1], side="right")) :]])
+
+
+class MaskPoint:
+    """One cached mask of a track: a :class:`~lunarnav.terrain.horizon.HorizonMask` computed on demand.
+
+    Its site, frame and bins are at hand; :meth:`at` (as ``HorizonMask.at``) computes only
+    the columns it reads; ``horizon`` computes every bin, :meth:`full` the whole mask (not kept).
+    """
+
+    def __init__(self, columns, j, height, terrain_height, sources):
+        self._cols = columns
+        self._j = j
+        self.lat, self.lon, self.C_mn = columns.sites[j][:3]
+        self.height = height
+        self.terrain_height = terrain_height
+        self.azimuth = columns.azimuth
+        self.sources = sources
+
+    @property
+    def observer_radius(self) -> float:
+        return R_MOON + self.terrain_height + self.height
+
+    @property
+    def range(self) -> np.ndarray:
+        return self._cols.ranges(self._j)
+
+    @property
+    def horizon(self) -> np.ndarray:
+        """(n_az,) [rad] the horizon at infinity at every bin."""
+        self._cols.ensure(self._j, np.arange(self._cols.n_az))
+        return self._cols.horizon[self._j].copy()
+
+    def full(self) -> HorizonMask:
+        """The whole mask (every column, every range sample)."""
+        el, reach = self._cols.compute(self._j, np.arange(self._cols.n_az))
+        return HorizonMask(
+            self.lat,
+            self.lon,
+            self.height,
+            self.terrain_height,
+            self.C_mn,
+            self.azimuth,
+            self.range,
+            el,
+            reach,
+            self.sources,
+        )
+
+    @property
+    def elevation(self) -> np.ndarray:
+        return self.full().elevation
+
+    @property
+    def reach(self) -> np.ndarray:
+        return self.full().reach
+
+    def at(self, azimuth, rng=None):
+        """:meth:`lunarnav.terrain.horizon.HorizonMask.at`, the same arithmetic, on the columns it reads."""
+        az = np.asarray(azimuth, float)
+        n = len(self.azimuth)
+        step = 2.0 * math.pi / n
+        f = np.mod(az - self.azimuth[0], 2.0 * math.pi) / step
+        i0 = np.floor(f).astype(np.int64) % n
+        i1 = (i0 + 1) % n
+        w = f - np.floor(f)
+        cols = np.concatenate([np.ravel(i0), np.ravel(i1)])
+        if rng is None:
+            self._cols.ensure(self._j, cols)
+            m = self._cols.horizon[self._j]
+            return (1.0 - w) * m[i0] + w * m[i1]
+        rg = self.range
+        k = np.searchsorted(rg, np.asarray(rng, float), side="left") - 1
+        kk = np.clip(k, 0, len(rg) - 1)
+        # a target within the near field reads the near profile (the whole mask's there)
+        close = kk <= self._cols.n_near(self._j) - 1
+        e0 = np.empty(np.shape(kk))
+        e1 = np.empty(np.shape(kk))
+        for part, profiles, ensure in (
+            (close, self._cols.near_profiles, self._cols.ensure_near_many),
+            (~close, self._cols.profiles, self._cols.ensure_many),
+        ):
+            if not np.any(part):
+                continue
+            ensure({self._j: np.concatenate([i0[part], i1[part]])}, profile=True)
+            e0[part] = _profile_at(profiles[self._j], i0[part], kk[part])
+            e1[part] = _profile_at(profiles[self._j], i1[part], kk[part])
+        return np.where(k >= 0, (1.0 - w) * e0 + w * e1, -math.pi / 2)
+
+
+def _profile_at(profiles, cols, kk):
+    """``HorizonMask.at``'s ``fmax(elevation[i, min(kk, max(reach[i] - 1, 0))], -pi / 2)`` (kept columns)."""
+    u = np.unique(cols)
+    el = np.stack([profiles[int(c)][0] for c in u])
+    reach = np.array([profiles[int(c)][1] for c in u], dtype=np.int64)
+    p = np.searchsorted(u, cols)
+    return np.fmax(el[p, np.minimum(kk, np.maximum(reach[p] - 1, 0))], -math.pi / 2)
 
 
 @njit(cache=True)
@@ -110,39 +499,46 @@ def mask_points(u, spacing):
     return out[:m].copy()
 
 
-def track_masks(option: TerrainOption, track, C_mn) -> TrackMasks:
-    """Masks along ``track`` every ``option.spacing`` of ground, in the frames ``C_mn`` (n, 3, 3)."""
+def track_masks(option: TerrainOption, track, C_mn, n_azimuth=N_AZIMUTH) -> TrackMasks:
+    """Masks along ``track`` every ``option.spacing`` of ground, in the frames ``C_mn`` (n, 3, 3).
+
+    Only the mask points, their anchors and frames are set here; the rays are computed when
+    :func:`blocked` (or a mask's ``horizon``, ``at``, ``full``) asks for them.
+    """
     u = np.asarray(track.r_m, float)
     u = np.ascontiguousarray(u / np.linalg.norm(u, axis=-1, keepdims=True))
     points = mask_points(u, float(option.spacing))
-    masks = []
-    far, anchor = None, 0
+    sites, anchors, heights = [], [], []
+    anchor = 0
     for k in points:
         lat, lon = lat_lon(u[k])
+        lat, lon = float(lat), float(lon)
+        C = np.asarray(C_mn[k], float)
+        heights.append(option.stack.height(lat, lon, WHERE)[0])
         if option.r_near is None:
-            masks.append(
-                horizon_mask(option.stack, float(lat), float(lon), option.height, C_mn=C_mn[k], where=WHERE)
-            )
+            sites.append((lat, lon, C, -1, math.inf))
             continue
-        ground = 0.0 if far is None else R_MOON * np.arccos(np.clip(u[k] @ u[anchor], -1.0, 1.0))
-        if far is None or ground >= option.far_spacing:
+        ground = 0.0 if not anchors else R_MOON * np.arccos(np.clip(u[k] @ u[anchor], -1.0, 1.0))
+        if not anchors or ground >= option.far_spacing:
             anchor, ground = k, 0.0
-            far = far_field(
-                option.stack, float(lat), float(lon), option.height, option.r_near, C_mn=C_mn[k], where=WHERE
+            anchors.append(
+                FarRays(
+                    option.stack,
+                    lat,
+                    lon,
+                    option.height,
+                    option.r_near,
+                    C_mn=C,
+                    n_azimuth=n_azimuth,
+                    where=WHERE,
+                )
             )
         # the near field reaches past everything the anchor's far field leaves out
-        near = near_field(
-            option.stack,
-            float(lat),
-            float(lon),
-            option.height,
-            option.r_near + ground,
-            C_mn=C_mn[k],
-            where=WHERE,
-        )
-        masks.append(combine(near, far))
+        sites.append((lat, lon, C, len(anchors) - 1, option.r_near + ground))
+    cols = _Columns(option, sites, anchors, n_azimuth, heights)
+    masks = tuple(MaskPoint(cols, j, option.height, h, cols.sources) for j, h in enumerate(heights))
     index = np.searchsorted(points, np.arange(len(u)), side="right") - 1
-    return TrackMasks(tuple(masks), index, points)
+    return TrackMasks(masks, index, points, cols)
 
 
 def blocked(tm: TrackMasks, option: TerrainOption, kind, r_src_m, ground_distance=None, margin=0.0):
@@ -193,14 +589,32 @@ def _below_horizon(tm, azimuth, elevation, disc, radius):
     if disc not in DISCS:
         raise ValueError(f"terrain.disc: must be one of {', '.join(DISCS)}, got {disc!r}")
     a0 = tm.masks[0].azimuth[0]
-    n = tm.horizons.shape[1]
+    n = tm.columns.n_az
     f = np.mod(azimuth - a0, 2.0 * math.pi) / (2.0 * math.pi / n)
     i0 = np.floor(f).astype(np.int64) % n
     i1 = (i0 + 1) % n
     w = f - np.floor(f)
-    skyline = (1.0 - w) * tm.horizons[tm.index, i0] + w * tm.horizons[tm.index, i1]
     top = np.asarray(elevation, float) + (np.asarray(radius, float) if disc == "limb" else 0.0)
-    return top < skyline
+    # the near fields first: below their skyline a source is below the whole mask's (never
+    # lower, and (1 - w) a + w b rounds monotonically in a and b), the same flag bit for bit
+    cols = tm.columns
+    cols.ensure_near_many({j: np.concatenate([i0[sel], i1[sel]]) for j, sel in tm.slices()})
+    h = cols.near_horizon
+    below = top < (1.0 - w) * h[tm.index, i0] + w * h[tm.index, i1]
+    # the rest against the whole masks, only the bins those samples read
+    rest = ~below
+    cols.ensure_many(
+        {
+            j: np.concatenate([i0[sel][rest[sel]], i1[sel][rest[sel]]])
+            for j, sel in tm.slices()
+            if rest[sel].any()
+        }
+    )
+    h = cols.horizon
+    below[rest] = (
+        top[rest] < (1.0 - w[rest]) * h[tm.index[rest], i0[rest]] + w[rest] * h[tm.index[rest], i1[rest]]
+    )
+    return below
 
 
 def sunlit(tm: TrackMasks, option: TerrainOption, r_sun_m):

@@ -59,7 +59,18 @@ from lunarnav.core.constants import R_MOON
 from lunarnav.terrain._horizon_kernel import horizon_bands, merge_far
 from lunarnav.terrain.horizon import HorizonMask, range_grid
 
-__all__ = ["FarField", "far_field", "near_field", "combine", "azimuth_shift", "R_NEAR", "FAR_SPACING"]
+__all__ = [
+    "FarField",
+    "FarRays",
+    "far_field",
+    "near_field",
+    "combine",
+    "moved",
+    "near_rays",
+    "azimuth_shift",
+    "R_NEAR",
+    "FAR_SPACING",
+]
 
 #: The near field's reach and the ground between far-field anchors [m] (see the module).
 R_NEAR = 6e3
@@ -104,7 +115,11 @@ def _site(stack, lat, lon, height, C_mn, where):
     return h_site, C, R_MOON + h_site + height
 
 
-def _rays(stack, C, H0, az, rng):
+def near_rays(stack, C, H0, az, rng):
+    """The rays along azimuths ``az`` [rad] from the observer at ``H0`` [m] on ``C[:, 2]``: elevation, reach.
+
+    Each ray is computed on its own (the same arithmetic whatever the other azimuths).
+    """
     # horizon_rays' own kernel (no restart of the running maximum), called directly: one
     # compiled kernel for the near and the far fields, one cache load per process
     return horizon_bands(
@@ -119,42 +134,54 @@ def _rays(stack, C, H0, az, rng):
     )
 
 
+def near_ranges(stack, reach_m):
+    """The near field's range samples [m]: :func:`range_grid`'s up to ``reach_m`` (at least one)."""
+    rng = range_grid(stack)
+    return rng[: max(int(np.searchsorted(rng, reach_m, side="right")), 1)]
+
+
 def _azimuths(n_azimuth):
     return (np.arange(n_azimuth) + 0.5) * (2.0 * math.pi / n_azimuth)
 
 
 def near_field(
-    stack, lat, lon, height, reach_m, *, C_mn=None, n_azimuth=720, where="terrain.site"
+    stack, lat, lon, height, reach_m, *, C_mn=None, n_azimuth=720, columns=None, where="terrain.site"
 ) -> HorizonMask:
-    """The mask of the terrain nearer than ``reach_m`` [m]: :func:`horizon_mask`'s samples below it."""
+    """The mask of the terrain nearer than ``reach_m`` [m]: :func:`horizon_mask`'s samples below it.
+
+    ``columns``: only those azimuth bins (indices; the mask's ``azimuth`` is then theirs),
+    each ray bit for bit the one of the whole mask; ``reach_m`` ``inf``: the whole mask.
+    """
     h_site, C, H0 = _site(stack, lat, lon, height, C_mn, where)
-    rng = range_grid(stack)
-    rng = rng[: max(int(np.searchsorted(rng, reach_m, side="right")), 1)]
+    rng = near_ranges(stack, reach_m)
     az = _azimuths(n_azimuth)
-    el, reach = _rays(stack, C, H0, az, rng)
+    if columns is not None:
+        az = az[np.asarray(columns, dtype=np.int64)]
+    el, reach = near_rays(stack, C, H0, az, rng)
     return HorizonMask(float(lat), float(lon), float(height), h_site, C, az, rng, el, reach, stack.describe())
 
 
-def far_field(
-    stack, lat, lon, height, r_near, *, C_mn=None, n_azimuth=720, max_range=None, where="terrain.site"
-) -> FarField:
-    """The far field of an anchor: :func:`horizon_mask`'s samples from ``r_near`` [m] on, in bands.
-
-    The running maximum restarts at ``r_near * BAND_RATIO**m``, so each band has its own
-    highest point per ray (re-projected on its own by :func:`combine`).
-    """
-    h_site, C, H0 = _site(stack, lat, lon, height, C_mn, where)
+def _far_grid(stack, r_near, max_range=None):
+    """The far field's range samples [m] (:func:`range_grid`'s from ``r_near`` on) and the band resets."""
     rng = range_grid(stack) if max_range is None else range_grid(stack, max_range=max_range)
     rng = np.ascontiguousarray(rng[rng >= r_near])
     band = np.floor(np.log(rng / r_near) / math.log(BAND_RATIO) + 1e-12).astype(np.int64)
     reset = np.concatenate([[True], band[1:] != band[:-1]])
-    az = _azimuths(n_azimuth)
+    return rng, reset
+
+
+def _far_rays(stack, C, H0, az, rng, reset):
+    """The far rays along azimuths ``az``, their band profiles and each band's highest point.
+
+    Each ray is computed on its own (the same arithmetic whatever the other azimuths), so a
+    subset of :func:`far_field`'s rays is its rays bit for bit (:class:`FarRays`).
+    """
     el, reach = horizon_bands(
         np.ascontiguousarray(C[:, 2]),
         np.ascontiguousarray(C[:, 0]),
         np.ascontiguousarray(C[:, 1]),
         H0,
-        az,
+        np.ascontiguousarray(az),
         rng,
         reset,
         *stack.packed,
@@ -174,10 +201,117 @@ def far_field(
         r = H0 / (np.cos(th) - np.sin(th) * np.tan(top))
         pts[b] = r[:, None] * (np.cos(th)[:, None] * C[:, 2] + np.sin(th)[:, None] * d)
         pts[b, reach <= k0] = np.nan
+    return el, reach, starts, pts
+
+
+def far_field(
+    stack, lat, lon, height, r_near, *, C_mn=None, n_azimuth=720, max_range=None, where="terrain.site"
+) -> FarField:
+    """The far field of an anchor: :func:`horizon_mask`'s samples from ``r_near`` [m] on, in bands.
+
+    The running maximum restarts at ``r_near * BAND_RATIO**m``, so each band has its own
+    highest point per ray (re-projected on its own by :func:`combine`).
+    """
+    h_site, C, H0 = _site(stack, lat, lon, height, C_mn, where)
+    rng, reset = _far_grid(stack, r_near, max_range)
+    az = _azimuths(n_azimuth)
+    el, reach, starts, pts = _far_rays(stack, C, H0, az, rng, reset)
     return FarField(H0 * C[:, 2], C, float(r_near), az, rng, el, reach, starts, pts)
 
 
-def combine(near: HorizonMask, far: FarField) -> HorizonMask:
+class FarRays:
+    """An anchor's :func:`far_field` computed ray by ray, only the rays asked for (:meth:`ensure`).
+
+    The rays computed so far are kept in the order they were asked for: ``ids`` (their
+    indices among the ``n_azimuth`` bins), ``elevation`` (k, n_far), ``reach`` (k,) and
+    ``points`` (n_bands, k, 3), each row bit for bit the full far field's row of that ray.
+    Along a track (:class:`lunarnav.sky.terrain_masks.TrackMasks`) the sky asks only for
+    the rays near its sources' azimuths.
+    """
+
+    def __init__(self, stack, lat, lon, height, r_near, *, C_mn=None, n_azimuth=720, where="terrain.site"):
+        self.stack = stack
+        _, self.C_mn, self.H0 = _site(stack, lat, lon, height, C_mn, where)
+        self.observer = self.H0 * self.C_mn[:, 2]
+        self.r_near = float(r_near)
+        self.range, self._reset = _far_grid(stack, r_near)
+        self.band_start = np.flatnonzero(self._reset)
+        self.azimuth = _azimuths(n_azimuth)
+        self.done = np.full(n_azimuth, -1, dtype=np.int64)  # row of each computed ray, -1: not yet
+        self.n = 0  # rays computed
+        self._ids = np.zeros(0, dtype=np.int64)
+        self._el = np.zeros((0, len(self.range)))
+        self._reach = np.zeros(0, dtype=np.int64)
+        self._points = np.zeros((len(self.band_start), 0, 3))
+
+    @property
+    def ids(self):
+        return self._ids[: self.n]
+
+    def ensure(self, rays):
+        """Compute the rays (bin indices) not computed yet; return the rows of ``rays``."""
+        rays = np.asarray(rays, dtype=np.int64)
+        new = np.unique(rays[self.done[rays] < 0])
+        if len(new):
+            el, reach, _, pts = _far_rays(
+                self.stack, self.C_mn, self.H0, self.azimuth[new], self.range, self._reset
+            )
+            n0, n1 = self.n, self.n + len(new)
+            if n1 > len(self._ids):  # room for twice as many (the rows are kept in place)
+                cap = min(max(2 * n1, 64), len(self.azimuth))
+                grow = cap - len(self._ids)
+                self._ids = np.concatenate([self._ids, np.zeros(grow, dtype=np.int64)])
+                self._el = np.concatenate([self._el, np.zeros((grow, self._el.shape[1]))])
+                self._reach = np.concatenate([self._reach, np.zeros(grow, dtype=np.int64)])
+                self._points = np.concatenate(
+                    [self._points, np.zeros((self._points.shape[0], grow, 3))], axis=1
+                )
+            self._ids[n0:n1] = new
+            self._el[n0:n1] = el
+            self._reach[n0:n1] = reach
+            self._points[:, n0:n1] = pts
+            self.done[new] = np.arange(n0, n1)
+            self.n = n1
+        return self.done[rays]
+
+    def field(self, rows=None) -> FarField:
+        """The computed rays (or ``rows`` of them) as a :class:`FarField` (its rays a subset of the bins)."""
+        rows = np.arange(self.n) if rows is None else np.asarray(rows, dtype=np.int64)
+        return FarField(
+            self.observer,
+            self.C_mn,
+            self.r_near,
+            self.azimuth[self._ids[rows]],
+            self.range,
+            self._el[rows],
+            self._reach[rows],
+            self.band_start,
+            self._points[:, rows],
+        )
+
+
+def moved(far: FarField, observer, C):
+    """The far rays' band points seen from ``observer`` (3,) [m] in the frame ``C`` (3, 3).
+
+    Returns their azimuths [0, 2 pi) and elevation changes [rad], each (n_bands, n_rays): a
+    band a ray does not reach keeps its direction at the anchor's horizon, unshifted. Several
+    observers at once: ``observer`` (m, 1, 1, 3) and ``C`` (m, 1, 3, 3) give (m, n_bands, n_rays),
+    each the same numbers as alone.
+    """
+    n = far.points.shape[1]
+    dirs = np.cos(far.azimuth)[:, None] * far.C_mn[:, 1] + np.sin(far.azimuth)[:, None] * far.C_mn[:, 0]
+    ok = ~np.isnan(far.points[:, :, 0])
+    v = np.where(ok[:, :, None], far.points - observer, dirs[None, :, :])
+    e = v @ C  # east, north, up in the near frame
+    az = np.mod(np.arctan2(e[..., 0], e[..., 1]), 2.0 * math.pi)
+    el = np.arctan2(e[..., 2], np.hypot(e[..., 0], e[..., 1]))
+    ends = np.append(far.band_start[1:], len(far.range))
+    last = np.clip(far.reach[None, :] - 1, far.band_start[:, None], ends[:, None] - 1)
+    top = far.elevation[np.arange(n)[None, :], last]
+    return az, np.where(ok, el - top, 0.0)
+
+
+def combine(near: HorizonMask, far: FarField, seen=None) -> HorizonMask:
     """The mask at the near field's observer: its own near terrain and the anchor's far terrain.
 
     In each far band, each ray's highest point is re-projected into the near mask's frame from
@@ -187,22 +321,13 @@ def combine(near: HorizonMask, far: FarField) -> HorizonMask:
     is the running maximum of the near horizon and the bands (the far samples' ranges from
     the anchor). The terrain the two fields cover overlaps if the near field reaches
     ``r_near`` plus the distance between the observers
-    (:func:`lunarnav.sky.terrain_masks.track_masks`).
+    (:func:`lunarnav.sky.terrain_masks.track_masks`). ``seen``: :func:`moved` of ``far`` from
+    the near observer, if at hand. Each near column is computed on its own: with ``near`` a
+    subset of the azimuths and ``far`` a subset of the rays holding, for each band, the two
+    whose moved azimuths bracket each near one, the columns are the whole masks' bit for bit.
     """
     C = near.C_mn
-    obs = near.observer_radius * C[:, 2]
-    n_b, n = far.points.shape[:2]
-    # where a band has no point (not reached), its direction at the anchor's horizon, unshifted
-    dirs = np.cos(far.azimuth)[:, None] * far.C_mn[:, 1] + np.sin(far.azimuth)[:, None] * far.C_mn[:, 0]
-    ok = ~np.isnan(far.points[:, :, 0])
-    v = np.where(ok[:, :, None], far.points - obs, dirs[None, :, :])
-    e = v @ C  # east, north, up in the near frame
-    az = np.mod(np.arctan2(e[..., 0], e[..., 1]), 2.0 * math.pi)
-    el = np.arctan2(e[..., 2], np.hypot(e[..., 0], e[..., 1]))
-    ends = np.append(far.band_start[1:], len(far.range))
-    last = np.clip(far.reach[None, :] - 1, far.band_start[:, None], ends[:, None] - 1)
-    top = far.elevation[np.arange(n)[None, :], last]
-    shift = np.where(ok, el - top, 0.0)
+    az, shift = moved(far, near.observer_radius * C[:, 2], C) if seen is None else seen
     order = np.argsort(az, axis=1)
     k0 = int(np.searchsorted(far.range, near.range[-1], side="right"))
     el_out, reach_out = merge_far(
