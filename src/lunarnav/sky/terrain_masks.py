@@ -152,10 +152,20 @@ def _first_window(g, width, azimuth):
     out = np.zeros(n, dtype=np.bool_)
     for r in range(n):
         for a in azimuth:
-            if abs((g[r] - a + math.pi) % (2.0 * math.pi) - math.pi) <= width:
+            if abs(_signed(g[r] - a)) <= width:
                 out[r] = True
                 break
     return out
+
+
+@njit(cache=True)
+def _signed(o):
+    """A difference of two angles in [0, 2 pi) brought into (-pi, pi]."""
+    if o > math.pi:
+        return o - 2.0 * math.pi
+    if o <= -math.pi:
+        return o + 2.0 * math.pi
+    return o
 
 
 @njit(cache=True)
@@ -171,10 +181,12 @@ def _missing(g, shift, computed, seen_az, azimuth, slack):
             behind = math.inf
             ahead = math.inf
             for r in range(seen_az.shape[1]):
-                d = (a - seen_az[b, r]) % two_pi
-                e = (seen_az[b, r] - a) % two_pi
-                if e == 0.0:
-                    e = two_pi
+                d = a - seen_az[b, r]
+                if d < 0.0:
+                    d += two_pi
+                e = seen_az[b, r] - a
+                if e <= 0.0:
+                    e += two_pi
                 behind = min(behind, d)
                 ahead = min(ahead, e)
             lo = max(lo, behind)
@@ -183,7 +195,7 @@ def _missing(g, shift, computed, seen_az, azimuth, slack):
             need[:] = True
             break
         for r in range(n):
-            o = (g[r] - a + math.pi) % two_pi - math.pi
+            o = _signed(g[r] - a)
             if o >= -(lo + shift) - slack and o <= hi + shift + slack:
                 need[r] = True
     for r in range(n):
@@ -253,15 +265,25 @@ class _Columns:
         self._have_near = np.zeros((len(sites), n_az), dtype=bool)
         self.near_profiles = [dict() for _ in sites]
         self._window = [None] * len(sites)
+        self._ranges = [None] * len(sites)  # the near range samples (views of one grid)
+        self._scratch = {}  # near rays of the current query {j: (bins, elevation, reach)}, then dropped
         self.sources = option.stack.describe()
 
     def _near(self, j, cols):
-        lat, lon, C, _, reach_m = self.sites[j]
+        lat, lon, C = self.sites[j][:3]
         o = self.option
-        H0 = R_MOON + self.heights[j] + o.height
-        rng = near_ranges(o.stack, reach_m)
+        rng = self._near_ranges(j)
         az = self.azimuth[cols]
-        el, reach = near_rays(o.stack, C, H0, az, rng)
+        kept = self._scratch.get(j)
+        pos = None if kept is None else np.searchsorted(kept[0], cols)
+        if (
+            pos is not None
+            and np.all(pos < len(kept[0]))
+            and np.array_equal(kept[0][np.minimum(pos, len(kept[0]) - 1)], cols)
+        ):
+            el, reach = kept[1][pos], kept[2][pos]  # the rays ensure_near_many has just computed
+        else:
+            el, reach = near_rays(o.stack, C, R_MOON + self.heights[j] + o.height, az, rng)
         return HorizonMask(lat, lon, o.height, self.heights[j], C, az, rng, el, reach, self.sources)
 
     def _geometry(self, j):
@@ -304,10 +326,10 @@ class _Columns:
                 for m, (j, (_, g, sh, _)) in enumerate(zip(js, geo))
             ]
             extra = np.unique(np.concatenate(extra))
-            if len(extra):
-                rays = np.concatenate([rays, extra])
-                sub = far.field(far.ensure(rays))
-                seen = moved(sub, obs, C)
+            if len(extra):  # their moved directions alone (each ray's the same as with the others)
+                more = moved(far.field(far.ensure(extra)), obs, C)
+                seen = tuple(np.concatenate([x, y], axis=-1) for x, y in zip(seen, more))
+                sub = far.field(far.ensure(np.concatenate([rays, extra])))
             for m, j in enumerate(js):
                 comb = combine(self._near(j, need[j]), sub, (seen[0][m], seen[1][m]))
                 out[j] = (comb.elevation, comb.reach)
@@ -360,6 +382,7 @@ class _Columns:
             h = near.elevation[np.arange(len(cols)), np.maximum(near.reach - 1, 0)]
             self.near_horizon[j, cols] = h
             self._have_near[j, cols] = True
+            self._scratch[j] = (cols, near.elevation, near.reach)
             full = self.sites[j][3] < 0
             if full:
                 self.horizon[j, cols] = h
@@ -372,12 +395,17 @@ class _Columns:
 
     def n_near(self, j):
         """The number of mask j's near range samples."""
-        return len(near_ranges(self.option.stack, self.sites[j][4]))
+        return len(self._near_ranges(j))
+
+    def _near_ranges(self, j):
+        if self._ranges[j] is None:
+            self._ranges[j] = near_ranges(self.option.stack, self.sites[j][4])
+        return self._ranges[j]
 
     def ranges(self, j):
         """Mask j's range samples [m] (its near ones, then the anchor's far ones beyond)."""
-        _, _, _, a, reach_m = self.sites[j]
-        near = near_ranges(self.option.stack, reach_m)
+        a = self.sites[j][3]
+        near = self._near_ranges(j)
         if a < 0:
             return near
         far = self.anchors[a].range
@@ -468,6 +496,7 @@ class MaskPoint:
             ensure({self._j: np.concatenate([i0[part], i1[part]])}, profile=True)
             e0[part] = _profile_at(profiles[self._j], i0[part], kk[part])
             e1[part] = _profile_at(profiles[self._j], i1[part], kk[part])
+        self._cols._scratch.clear()
         return np.where(k >= 0, (1.0 - w) * e0 + w * e1, -math.pi / 2)
 
 
@@ -610,6 +639,7 @@ def _below_horizon(tm, azimuth, elevation, disc, radius):
             if rest[sel].any()
         }
     )
+    cols._scratch.clear()
     h = cols.horizon
     below[rest] = (
         top[rest] < (1.0 - w[rest]) * h[tm.index[rest], i0[rest]] + w[rest] * h[tm.index[rest], i1[rest]]

@@ -190,17 +190,20 @@ def _far_rays(stack, C, H0, az, rng, reset):
     ends = np.append(starts[1:], len(rng))
     # the point that sets each band's maximum along each ray, from its elevation e at arc s
     # (theta = s/R): r cos(theta) - H0 = r sin(theta) tan(e), so r = H0 / (cos(theta) - sin(theta) tan(e))
-    n = len(az)
+    # (all bands at once: each element by the same operations as band by band)
+    n, m = el.shape
     d = np.cos(az)[:, None] * C[:, 1] + np.sin(az)[:, None] * C[:, 0]
-    pts = np.full((len(starts), n, 3), np.nan)
-    for b, (k0, k1) in enumerate(zip(starts, ends)):
-        last = np.clip(reach - 1, k0, k1 - 1)
-        top = el[np.arange(n), last]
-        k = k0 + np.argmax(el[:, k0:k1] >= top[:, None], axis=1)
-        th = rng[k] / R_MOON
-        r = H0 / (np.cos(th) - np.sin(th) * np.tan(top))
-        pts[b] = r[:, None] * (np.cos(th)[:, None] * C[:, 2] + np.sin(th)[:, None] * d)
-        pts[b, reach <= k0] = np.nan
+    last = np.clip(reach[None, :] - 1, starts[:, None], ends[:, None] - 1)  # (n_bands, n)
+    top = el[np.arange(n)[None, :], last]
+    # the first sample of each band at its maximum (the band's first if none: not reached)
+    band = np.cumsum(reset) - 1
+    first = np.where(el >= top.T[:, band], np.arange(m)[None, :], m)
+    k = np.minimum.reduceat(first, starts, axis=1).T
+    k = np.where(k == m, starts[:, None], k)
+    th = rng[k] / R_MOON
+    r = H0 / (np.cos(th) - np.sin(th) * np.tan(top))
+    pts = r[..., None] * (np.cos(th)[..., None] * C[:, 2] + np.sin(th)[..., None] * d[None, :, :])
+    pts[reach[None, :] <= starts[:, None]] = np.nan
     return el, reach, starts, pts
 
 
