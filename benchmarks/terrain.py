@@ -18,13 +18,19 @@ split, a full mask at every mask point (``full_cpu_s``, ``full_ratio``); ``max_d
 the largest difference of the two sets of masks' horizons::
 
     sky track=<preset> samples=<n> sources=<m> smooth_cpu_s=<t> terrain_cpu_s=<t> masks=<k> ratio=<r>
-        anchors=<a> full_cpu_s=<t> full_ratio=<r> max_diff_deg=<d>
+        anchors=<a> full_cpu_s=<t> full_ratio=<r> max_diff_deg=<d> bins_share=<f> far_rays_share=<f>
+
+The masks are computed column by column as the sky asks (:mod:`lunarnav.sky.terrain_masks`):
+``bins_share`` is the share of the masks' azimuth bins computed (near field at least),
+``far_rays_share`` the share of the anchors' far rays; ``max_diff_deg`` computes every bin
+of both sets of masks (after the timings).
 
 Then, unless ``--no-case``, the default run's terrain case (``ridge-summit-terrain`` of
 ``config/config.yaml``: a 152-m circle at Connecting Ridge's summit, 2 h at 1 Hz, masks
 every 100 m) beside its smooth twin ``ridge-summit-smooth``, the best of ``--repeat`` warm
 runs (CPU time) of :func:`lunarnav.sky.geometry.sky_geometry` (goal: within 2x), and the
-cost of its masks alone (:func:`lunarnav.sky.terrain_masks.track_masks`) per mask::
+cost of its masks alone, every bin of their horizons (``track_masks(...).horizons``, the
+cost the sky had before it computed only the bins it reads) per mask::
 
     case scenario=ridge-summit-terrain samples=<n> masks=<k> smooth_cpu_s=<t> terrain_cpu_s=<t>
         ratio=<r> masks_cpu_s=<t> per_mask_ms=<t>
@@ -119,6 +125,9 @@ def skies(epoch):
         with_terrain = _cpu() - c0
         fast = geo["earth"].extra["terrain_masks"]
         n_masks = len(fast.masks)
+        cols = fast.columns  # what the sky asked for: bins per mask, far rays per anchor
+        col_share = float(np.mean(cols._have | cols._have_near))
+        far_share = float(np.mean([a.n for a in cols.anchors])) / cols.n_az if cols.anchors else 0.0
         c0 = _cpu()
         geo_full = sky.sky_geometry(track, epoch, sources, terrain=dataclasses.replace(option, r_near=None))
         full = _cpu() - c0
@@ -131,7 +140,7 @@ def skies(epoch):
             f"sky track={name} samples={len(track.t)} sources={len(geo)} smooth_cpu_s={smooth:.2f} "
             f"terrain_cpu_s={with_terrain:.2f} masks={n_masks} ratio={with_terrain / smooth:.1f} "
             f"anchors={anchors} full_cpu_s={full:.2f} full_ratio={full / smooth:.1f} "
-            f"max_diff_deg={np.degrees(diff):.3f}"
+            f"max_diff_deg={np.degrees(diff):.3f} bins_share={col_share:.3f} far_rays_share={far_share:.3f}"
         )
 
 
@@ -166,7 +175,7 @@ def case(repeat, name="ridge-summit-terrain", twin="ridge-summit-smooth"):
     track, _, _, terrain = runs[name]
     C = navigation_errors.C_mn_along(track)
     tm = terrain_masks.track_masks(terrain, track, C)
-    masks = _best(lambda: terrain_masks.track_masks(terrain, track, C), repeat)
+    masks = _best(lambda: terrain_masks.track_masks(terrain, track, C).horizons, repeat)
     print(
         f"case scenario={name} samples={len(track.t)} masks={len(tm.masks)} "
         f"smooth_cpu_s={cost[twin]:.3f} terrain_cpu_s={cost[name]:.3f} ratio={cost[name] / cost[twin]:.2f} "

@@ -14,6 +14,14 @@ of the full mask along the circle around Connecting Ridge); ``r_near=None`` comp
 mask at every point. The track itself is not draped on the terrain (its own height above
 the sphere is not used): the observer is ``height`` above the DEM under the mask point.
 
+The masks are computed azimuth column by column, only where :func:`blocked` reads them
+(:class:`TrackMasks`, :class:`MaskPoint`): for each sample the two bins around each source's
+azimuth; the near rays of those bins, the anchor's far rays whose re-projected points can
+bracket them (:func:`parallax_window`, :func:`far_window`, :func:`far_missing`), and first
+the near fields alone, whose skyline bounds the whole mask's from below (a source below it
+is hidden whatever lies farther). Each kept value is the whole mask's bit for bit; a mask
+keeps its horizon at the bins asked for and a beacon's profiles, not its 720 x 442 profile.
+
 Per source, :func:`blocked` says where the terrain hides it: the Earth, the Sun, DSN
 stations and relay satellites are tested against the mask at infinity (a relay a few
 thousand km away is beyond any 300-km ray), the disc of the Earth and the Sun by their
@@ -232,6 +240,8 @@ def far_missing(g, shift, computed, seen_az, azimuth):
     n = len(g)
     done = np.zeros(n, dtype=bool)
     done[computed] = True
+    if done.all():
+        return np.zeros(0, dtype=np.int64)
     if not math.isfinite(shift):
         return np.flatnonzero(~done)
     az = np.ascontiguousarray(azimuth, dtype=float)
@@ -317,6 +327,8 @@ class _Columns:
                     [far_window(g, sh, gap, self.azimuth[need[j]]) for j, (_, g, sh, gap) in zip(js, geo)]
                 )
             )
+            if 2 * len(rays) > self.n_az or far.n == self.n_az:  # most or all done: all, none to find
+                rays = np.arange(self.n_az)
             obs = np.stack([o for o, *_ in geo])[:, None, None, :]
             C = np.stack([self.sites[j][2] for j in js])[:, None]
             sub = far.field(far.ensure(rays))
@@ -343,7 +355,7 @@ class _Columns:
         """Compute the columns ``asked`` {j: bin indices} not kept yet (range profiles too if ``profile``)."""
         need = {}
         for j, cols in asked.items():
-            cols = np.unique(np.asarray(cols, dtype=np.int64))
+            cols = self._bins(cols)
             if profile:
                 cols = np.array([c for c in cols if c not in self.profiles[j]], dtype=np.int64)
             else:
@@ -371,7 +383,7 @@ class _Columns:
         profile is the profile there. With ``r_near=None`` the near field is the whole mask.
         """
         for j, cols in asked.items():
-            cols = np.unique(np.asarray(cols, dtype=np.int64))
+            cols = self._bins(cols)
             if profile:
                 cols = np.array([c for c in cols if c not in self.near_profiles[j]], dtype=np.int64)
             else:
@@ -392,6 +404,12 @@ class _Columns:
                     self.near_profiles[j][int(c)] = (row, int(r))
                     if full:
                         self.profiles[j][int(c)] = (row, int(r))
+
+    def _bins(self, cols):
+        """The distinct bins of ``cols``, sorted (a mark per bin: samples read the same bins often)."""
+        mark = np.zeros(self.n_az, dtype=bool)
+        mark[np.asarray(cols, dtype=np.int64)] = True
+        return np.flatnonzero(mark)
 
     def n_near(self, j):
         """The number of mask j's near range samples."""

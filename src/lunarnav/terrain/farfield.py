@@ -225,11 +225,12 @@ def far_field(
 class FarRays:
     """An anchor's :func:`far_field` computed ray by ray, only the rays asked for (:meth:`ensure`).
 
-    The rays computed so far are kept in the order they were asked for: ``ids`` (their
-    indices among the ``n_azimuth`` bins), ``elevation`` (k, n_far), ``reach`` (k,) and
-    ``points`` (n_bands, k, 3), each row bit for bit the full far field's row of that ray.
-    Along a track (:class:`lunarnav.sky.terrain_masks.TrackMasks`) the sky asks only for
-    the rays near its sources' azimuths.
+    The rays computed so far are kept in the order they were asked for (``ids``, their
+    indices among the ``n_azimuth`` bins; ``done[i]`` the row of bin i, -1 if not computed);
+    :meth:`field` hands rows of them over as a :class:`FarField`, each row bit for bit the
+    whole far field's row of that ray. Along a track
+    (:class:`lunarnav.sky.terrain_masks.TrackMasks`) the sky asks only for the rays that can
+    bracket its sources' azimuths.
     """
 
     def __init__(self, stack, lat, lon, height, r_near, *, C_mn=None, n_azimuth=720, where="terrain.site"):
