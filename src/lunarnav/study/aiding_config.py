@@ -35,6 +35,7 @@ from lunarnav.aiding import montecarlo as _montecarlo
 from lunarnav.aiding.models import faults as _faults
 from lunarnav.aiding.models import measurements as _meas
 from lunarnav.aiding.models import rover as _rover
+from lunarnav.aiding.models import sensors as _sensors
 from lunarnav.aiding.models import sources as _sources
 from lunarnav.aiding.trades import trades as _trades
 from lunarnav.core import imu as _imu
@@ -204,21 +205,20 @@ def _sensitivity_schema():
     return _config.load_schema()["$defs"]["aiding_case"]["properties"]["sensitivity"]
 
 
-#: The interval [s] of each rover sensor that has no configuration key (the
-#: :class:`lunarnav.aiding.models.rover.RoverSensors` defaults; the ZARU looks with the ZUPT).
+#: The setting each rover configuration key sets, with its sensor and its conversion to SI
+#: (:attr:`lunarnav.aiding.models.sensors.Sensor.config`): key -> (sensor, field, convert).
+ROVER_KEYS = {key: (s.name, f, conv) for s in _sensors.REGISTRY for key, f, conv in s.config}
+#: The interval [s] of each rover sensor whose interval has no configuration key (its
+#: :class:`lunarnav.aiding.models.rover.RoverSensors` default; the ZARU looks with the ZUPT).
 _FIXED_ROVER_INTERVALS = {
-    sensor: next(f.default for f in dataclasses.fields(_rover.RoverSensors) if f.name == field)
-    for sensor, field in (
-        ("odometry", "odometer_interval"),
-        ("nhc", "nhc_interval"),
-        ("zupt", "zupt_interval"),
-        ("zaru", "zupt_interval"),
-        ("star", "star_interval"),
-        ("vo", "vo_interval"),
-    )
+    s.name: next(f.default for f in dataclasses.fields(_rover.RoverSensors) if f.name == s.interval)
+    for s in _sensors.REGISTRY
+    if s.interval is not None and s.interval not in {f for _, f, _ in ROVER_KEYS.values()}
 }
+#: The configuration key of each rover sensor's interval that has one (checked at planning).
+_ROVER_INTERVAL_KEYS = {key: s for key, (s, f, _) in ROVER_KEYS.items() if f == _sensors.by_name(s).interval}
 #: Rover sensors whose rows need the Sun's elevation from the ephemeris at the scenario's epoch.
-_SUN_SENSORS = ("sun", "star")
+_SUN_SENSORS = tuple(s.name for s in _sensors.REGISTRY if "sun_elevation" in s.derived)
 
 
 def _multiple_of_step(where, value, dt):
@@ -239,8 +239,8 @@ def _check_rover_schedule(c, where, scen):
     (``rover.sun_interval_s`` and the fixed intervals), and the ephemeris span of the run for
     the Sun heading and the star tracker (the Sun's elevation along the track)."""
     dt = 1.0 / scen.rate_hz
-    _multiple_of_step(f"{where}.rover.sun_interval_s", c["rover"]["sun_interval_s"], dt)
-    _multiple_of_step(f"{where}.rover.dem_interval_s", c["rover"]["dem_interval_s"], dt)
+    for key in _ROVER_INTERVAL_KEYS:
+        _multiple_of_step(f"{where}.rover.{key}", c["rover"][key], dt)
     archs = list(c["architectures"])
     if c["sensitivity"] is not None:
         archs.append(c["sensitivity"]["architecture"])
@@ -813,33 +813,14 @@ def case_rover(params, track, architectures=None):
     """
     r = params["rover"]
     archs = params["architectures"] if architectures is None else architectures
-    needs_sun = any({"sun", "star"} & set(_trades.parse_architecture(a).sensors) for a in archs)
+    needs_sun = any(set(_SUN_SENSORS) & set(_trades.parse_architecture(a).sensors) for a in archs)
     el = sun_elevation(params, track) if needs_sun else None
     vis = sun_visible(params, track) if needs_sun else None
-    return _rover.RoverSensors(
-        odometer_sigma=float(r["odometer_sigma_m_s"]),
-        odometer_scale_factor=float(r["odometer_scale_factor_ppm"]) * 1e-6,
-        nhc_sigma=float(r["nhc_sigma_m_s"]),
-        zupt_sigma=float(r["zupt_sigma_m_s"]),
-        sun_sigma=float(r["sun_sigma_deg"]) * DEG,
-        sun_interval=float(r["sun_interval_s"]),
-        sun_mask=float(r["sun_mask_deg"]) * DEG,
-        sun_elevation=el,
-        sun_visible=vis,
-        star_sigma=float(r["star_sigma_arcsec"]) * DEG / 3600.0,
-        star_sun_exclusion=float(r["star_sun_exclusion_deg"]) * DEG,
-        vo_fraction=float(r["vo_fraction"]),
-        vo_dropout=float(r["vo_dropout"]),
-        odometer_slip_rate=float(r["odometer_slip_bursts_per_h"]) / HOUR,
-        odometer_slip_duration=float(r["odometer_slip_burst_s"]),
-        odometer_slip_fraction=float(r["odometer_slip_fraction"]),
-        odometer_slip_in_filter=bool(r["odometer_slip_in_filter"]),
-        dem_sigma=float(r["dem_sigma_m"]),
-        dem_interval=float(r["dem_interval_s"]),
-        dem_cell=dem_cell(params, track),
-        zdu_sigma=float(r["zdu_sigma_m"]),
-        zdu_min_rest=float(r["zdu_min_rest_s"]),
-    )
+    derived = {"sun_elevation": el, "sun_visible": vis, "dem_cell": dem_cell(params, track)}
+    kw = {f: conv(r[key]) for key, (_, f, conv) in ROVER_KEYS.items()}
+    for s in _sensors.REGISTRY:
+        kw.update({name: derived[name] for name in s.derived})
+    return _rover.RoverSensors(**kw)
 
 
 def dem_cell(params, track):

@@ -14,6 +14,7 @@ import numpy as np
 
 from lunarnav.aiding import montecarlo as _montecarlo
 from lunarnav.aiding.models import rover as _rover
+from lunarnav.aiding.models import sensors as _sensors
 from lunarnav.aiding.models.measurements import TYPE_CODES
 from lunarnav.aiding.montecarlo import Observables
 from lunarnav.io.products.observables import INITIAL_STATE, OBSERVABLE_PARTS, observables_dataset
@@ -23,26 +24,15 @@ from lunarnav.study import scenario as _scenario
 __all__ = ["TYPE_UNITS", "case_covariances", "case_observables", "observables_product", "read_observables"]
 
 #: Units of each measurement type (lunarnav.aiding.models.measurements.TYPE_CODES): ranges and
-#: pseudoranges in metres, their rates and the rover's velocity measurements in metres per
-#: second, the Sun heading and the star tracker's attitude components in radians, the ZARU's
-#: gyro output in radians per second, the DEM height
-#: (the navigated height above the DEM) in metres. Rover rows name their sensor as the source
-#: (lunarnav.aiding.models.rover.SENSOR_OF_CODE).
+#: pseudoranges in metres, their rates in metres per second, then each rover sensor's types in
+#: the units its module declares (lunarnav.aiding.models.sensors.KINDS). Rover rows name their
+#: sensor as the source (lunarnav.aiding.models.rover.SENSOR_OF_CODE).
 TYPE_UNITS = {
     "range": "m",
     "pseudorange": "m",
     "range_rate": "m s-1",
     "pseudorange_rate": "m s-1",
-    "odometer_speed": "m s-1",
-    "nhc_lateral": "m s-1",
-    "nhc_vertical": "m s-1",
-    "zupt": "m s-1",
-    "zaru": "rad s-1",
-    "sun_heading": "rad",
-    "star_attitude": "rad",
-    "vo_displacement": "m",
-    "dem_height": "m",
-    "zero_displacement": "m",
+    **{name: kind.unit for name, kind in _sensors.KINDS.items()},
 }
 
 

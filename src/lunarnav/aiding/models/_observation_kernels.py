@@ -43,13 +43,16 @@ Row parameters ``rs, vs``:
   observed: the value ``-(C rs) . vs`` is zero at the true attitude and, to first order,
   the component of ``psi`` along ``p x vs`` (the attitude error component of the row).
 
-Adding a measurement type: a code in ``TYPE_CODES``, a function here with this
-signature, and a branch in :func:`evaluate` (``docs`` in the aiding API note).
+Adding a measurement type of an existing family: nothing here (its sensor's module declares
+the family, :mod:`lunarnav.aiding.models.sensors`). Adding a family: its name in
+:data:`lunarnav.aiding.models.sensors.FAMILIES`, a function here with this signature and a
+branch in :func:`evaluate` (``docs/aiding.md#adding-a-sensor``).
 """
 
 import math
 
-from lunarnav.aiding.models.measurements import TYPE_CODES
+from lunarnav.aiding.models.measurements import FAMILY_OF_CODE, TYPE_CODES
+from lunarnav.aiding.models.sensors import FAMILIES
 from lunarnav.core.constants import OMEGA_MOON
 from lunarnav.core.jit import njit
 
@@ -74,20 +77,21 @@ __all__ = [
 ]
 
 _RANGE = TYPE_CODES["range"]
-_RANGE_RATE = TYPE_CODES["range_rate"]
 _PSEUDORANGE = TYPE_CODES["pseudorange"]
-_PSEUDORANGE_RATE = TYPE_CODES["pseudorange_rate"]
 _ODOMETER = TYPE_CODES["odometer_speed"]
-_NHC_LATERAL = TYPE_CODES["nhc_lateral"]
-_NHC_VERTICAL = TYPE_CODES["nhc_vertical"]
-_ZUPT = TYPE_CODES["zupt"]
-_ZARU = TYPE_CODES["zaru"]
 _SUN = TYPE_CODES["sun_heading"]
-_STAR = TYPE_CODES["star_attitude"]
-_VO = TYPE_CODES["vo_displacement"]
-_ZDU = TYPE_CODES["zero_displacement"]
-_DEM = TYPE_CODES["dem_height"]
 _OMEGA = OMEGA_MOON
+#: The family of each type code (:data:`lunarnav.aiding.models.measurements.FAMILY_OF_CODE`):
+#: :func:`evaluate` branches once per family, so a sensor of an existing family needs no code here.
+_FAMILY = FAMILY_OF_CODE
+_F_RANGE = FAMILIES.index("range")
+_F_RANGE_RATE = FAMILIES.index("range_rate")
+_F_BODY_VELOCITY = FAMILIES.index("body_velocity")
+_F_GROUND_VELOCITY = FAMILIES.index("ground_velocity")
+_F_LEVEL_HEADING = FAMILIES.index("level_heading")
+_F_ATTITUDE = FAMILIES.index("attitude_component")
+_F_TERRAIN = FAMILIES.index("terrain_height")
+_F_RELATIVE = FAMILIES.index("relative_position")
 
 
 @njit(cache=True, inline="always")
@@ -316,34 +320,37 @@ def relative_reference_jacobian(val, dtb, hn):
 @njit(cache=True, inline="always")
 def is_relative(ty):
     """Whether rows of type ``ty`` measure against a cloned pose (:func:`relative_position_value`):
-    the visual odometry's and the zero-displacement update's."""
-    return ty == _VO or ty == _ZDU
+    the family ``relative_position`` (the visual odometry's and the zero-displacement update's)."""
+    return 0 <= ty < _FAMILY.size and _FAMILY[ty] == _F_RELATIVE
 
 
 @njit(cache=True, inline="always")
 def evaluate(ty, r, v, C, rs, vs, hn):
     """The measurement of type code ``ty`` at the state ``(r, v, C)`` (Jacobian into ``hn``).
 
-    Unknown codes and ``vo_displacement``, ``zero_displacement`` (measured against the cloned pose:
+    Branches on the code's family (:data:`lunarnav.aiding.models.sensors.FAMILIES`, one
+    function each: a star tracker's and a tilt's attitude components are one family). Unknown
+    codes and ``vo_displacement``, ``zero_displacement`` (measured against the cloned pose:
     :func:`relative_position_value`, which the caller dispatches to with :func:`is_relative`)
     return NaN (the caller's schedule holds only registered codes). ``zaru`` is not dispatched
     here: its innovation also needs the IMU's increment and compensation
     (:func:`lunarnav.aiding.montecarlo._closed_loop.zaru_innovation`; its value at a state is
     :func:`zaru_value`), and the kernels' other rows keep their compiled code unchanged.
     """
-    if ty == _RANGE or ty == _PSEUDORANGE:
+    f = _FAMILY[ty] if 0 <= ty < _FAMILY.size else 0
+    if f == _F_RANGE:
         return range_value(r, v, C, rs, vs, hn)
-    if ty == _RANGE_RATE or ty == _PSEUDORANGE_RATE:
+    if f == _F_RANGE_RATE:
         return range_rate_value(r, v, C, rs, vs, hn)
-    if ty == _ODOMETER or ty == _NHC_LATERAL or ty == _NHC_VERTICAL:
+    if f == _F_BODY_VELOCITY:
         return body_velocity_value(r, v, C, rs, vs, hn)
-    if ty == _ZUPT:
+    if f == _F_GROUND_VELOCITY:
         return ground_velocity_value(r, v, C, rs, vs, hn)
-    if ty == _SUN:
+    if f == _F_LEVEL_HEADING:
         return sun_heading_value(r, v, C, rs, vs, hn)
-    if ty == _STAR:
+    if f == _F_ATTITUDE:
         return star_attitude_value(r, v, C, rs, vs, hn)
-    if ty == _DEM:
+    if f == _F_TERRAIN:
         return dem_height_value(r, v, C, rs, vs, hn)
     return math.nan
 

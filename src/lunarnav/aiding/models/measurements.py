@@ -76,13 +76,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lunarnav.aiding.models import sensors as _sensors
 from lunarnav.core.constants import C_LIGHT, DEG
 
 __all__ = [
     "DEFAULT_CLOCK",
     "ERROR_MODELS",
     "DEFAULT_LINKS",
+    "FAMILY_OF_CODE",
     "MEASUREMENT_KINDS",
+    "RETIRED_CODES",
+    "TYPE_CODES",
     "ClockModel",
     "LinkModel",
     "Source",
@@ -95,43 +99,45 @@ __all__ = [
 ]
 
 #: Measurement types delivered by each source kind (``range``/``range_rate`` two-way,
-#: ``pseudorange``/``pseudorange_rate`` one-way with the rover clock) and by each rover sensor.
+#: ``pseudorange``/``pseudorange_rate`` one-way with the rover clock) and by each rover sensor
+#: (:data:`lunarnav.aiding.models.sensors.REGISTRY`: each a kind of its own, source -1 in a
+#: schedule).
 MEASUREMENT_KINDS = {
     "earth": ("range", "range_rate"),
     "dsn": ("range", "range_rate"),
     "relay": ("pseudorange", "pseudorange_rate"),
     "beacon": ("range",),
-    # the rover's own sensors (lunarnav.aiding.models.rover): each a kind of its own, source -1 in a
-    # schedule
-    "odometry": ("odometer_speed",),
-    "nhc": ("nhc_lateral", "nhc_vertical"),
-    "zupt": ("zupt",),
-    "zaru": ("zaru",),
-    "sun": ("sun_heading",),
-    "star": ("star_attitude",),
-    "vo": ("vo_displacement",),
-    "dem": ("dem_height",),
-    "zdu": ("zero_displacement",),
+    **{s.name: s.types for s in _sensors.REGISTRY},
 }
+#: The radio types' codes and their compiled measurement function's family
+#: (:data:`lunarnav.aiding.models.sensors.FAMILIES`).
+_RADIO_TYPES = {
+    "range": (0, "range"),
+    "range_rate": (1, "range_rate"),
+    "pseudorange": (2, "range"),
+    "pseudorange_rate": (3, "range_rate"),
+}
+#: Type codes no type may take again (17: the visual odometry as a body velocity, before the
+#: cloned relative pose).
+RETIRED_CODES = (17,)
 #: Integer codes of the measurement types (used in schedules and Monte Carlo streams): the
-#: radio types, then the rover sensors' (:mod:`lunarnav.aiding.models.rover`).
+#: radio types, then the rover sensors' (:mod:`lunarnav.aiding.models.sensors`).
 TYPE_CODES = {
-    "range": 0,
-    "range_rate": 1,
-    "pseudorange": 2,
-    "pseudorange_rate": 3,
-    "odometer_speed": 10,
-    "nhc_lateral": 11,
-    "nhc_vertical": 12,
-    "zupt": 13,
-    "zaru": 14,
-    "sun_heading": 15,
-    "star_attitude": 16,
-    # 17: retired (the visual odometry as a body velocity, before the cloned relative pose)
-    "vo_displacement": 18,
-    "dem_height": 19,
-    "zero_displacement": 20,
+    **{ty: code for ty, (code, _) in _RADIO_TYPES.items()},
+    **{ty: kind.code for ty, kind in _sensors.KINDS.items()},
 }
+if len(set(TYPE_CODES.values())) != len(TYPE_CODES) or set(RETIRED_CODES) & set(TYPE_CODES.values()):
+    raise ValueError("measurement types: a type code is taken twice or retired")
+#: The family index (into :data:`lunarnav.aiding.models.sensors.FAMILIES`) of each type code,
+#: int64 indexed by code (0, ``none``, where no type or a type :func:`evaluate
+#: <lunarnav.aiding.models._observation_kernels.evaluate>` does not dispatch): what the compiled
+#: kernels branch on.
+FAMILY_OF_CODE = np.zeros(max(TYPE_CODES.values()) + 1, np.int64)
+for _ty, (_code, _family) in _RADIO_TYPES.items():
+    FAMILY_OF_CODE[_code] = _sensors.FAMILIES.index(_family)
+for _kind in _sensors.KINDS.values():
+    FAMILY_OF_CODE[_kind.code] = _sensors.FAMILIES.index(_kind.family)
+FAMILY_OF_CODE.setflags(write=False)
 
 
 @dataclass(frozen=True)
