@@ -132,7 +132,9 @@ from lunarnav.aiding.filter.covariance import dynamics
 from lunarnav.aiding.models import _observation_kernels as _obs
 from lunarnav.aiding.models import faults as _faults
 from lunarnav.aiding.models import rover as _rover
+from lunarnav.aiding.models import sensors as _sensors
 from lunarnav.aiding.models.measurements import DEFAULT_CLOCK, TYPE_CODES
+from lunarnav.aiding.models.sensors.zaru import zaru_interval  # noqa: F401 (its home moved)
 from lunarnav.aiding.montecarlo import _extended_filter, _gain_filter
 from lunarnav.aiding.montecarlo.measurement_errors import (
     fault_errors,
@@ -166,7 +168,7 @@ __all__ = [
 _ZARU = TYPE_CODES["zaru"]
 #: The rover rows measured against the cloned pose (the visual odometry's baselines and the
 #: zero-displacement update's rests, :func:`lunarnav.aiding.models.rover.clone_plan`).
-_RELATIVE_TYPES = ("vo_displacement", "zero_displacement")
+_RELATIVE_TYPES = tuple(t for t, k in _sensors.KINDS.items() if k.family == "relative_position")
 
 #: Where the Monte Carlo's Kalman gains come from (``montecarlo(..., gains=...)``): ``own``, the
 #: extended Kalman filter (each history propagates and updates its own covariance, Jacobians
@@ -306,13 +308,12 @@ def _sample_increments(track, model, master_seed, histories):
 def row_parameters(sched, sources, track):
     """The measurement functions' row parameters ``rs, vs`` (m, 3) each.
 
-    Radio rows: the source's position and velocity [m, m/s]; rover rows: their axes and
-    reference directions (:mod:`lunarnav.aiding.models._observation_kernels`), from the row's
-    ``axis`` and the true attitude and local level of its step; a visual-odometry row: its
-    body axis and, in ``vs[0]``, the sample its baseline started at (the clone's); ZARU rows:
-    the body axis and ``(interval, axis, 0)`` (:func:`zaru_interval`); DEM-height rows: the
-    true position (on the ground) and the DEM's normal ``N``
-    (:func:`lunarnav.aiding.models.rover.dem_normal`).
+    Radio rows: the source's position and velocity [m, m/s]; rover rows: their sensor's own
+    (``row_parameters`` of its :class:`lunarnav.aiding.models.sensors.Sensor`: axes and
+    reference directions from the row's ``axis`` and the true attitude and local level of its
+    step; a relative-position row its body axis and, in ``vs[0]``, the sample of its clone;
+    ZARU rows the body axis and ``(interval, axis, 0)``, :func:`zaru_interval`; DEM-height rows
+    the true position and the DEM's normal; :mod:`lunarnav.aiding.models._observation_kernels`).
     """
     m = sched.step.size
     r_src, v_src = np.zeros((m, 3)), np.zeros((m, 3))
@@ -321,56 +322,11 @@ def row_parameters(sched, sources, track):
         j, k = sched.source[i], sched.step[i]
         r_src[i], v_src[i] = sources[j].r_i[k], sources[j].v_i[k]
     rover = np.flatnonzero(sched.source < 0)
-    if rover.size:
-        codes = _rover.TYPE_CODES
-        eye = np.eye(3)
-        k, ty, ax = sched.step[rover], sched.mtype[rover], sched.axis[rover]
-        axis_types = [codes[t] for t in ("odometer_speed", "nhc_lateral", "nhc_vertical", "zupt")]
-        on = np.isin(ty, axis_types)
-        r_src[rover[on]] = eye[ax[on]]
-        vo = np.isin(ty, [codes[t] for t in _RELATIVE_TYPES])
-        if vo.any():  # the start's body axis; vs[0] the baseline's start sample (the clone's)
-            st = sched.states
-            starts = np.unique(st.copy_step[st.copy_dst == st.index(_rover.VO_CLONE_STATES[0])])
-            r_src[rover[vo]] = eye[ax[vo]]
-            v_src[rover[vo], 0] = starts[np.searchsorted(starts, k[vo]) - 1]
-        sun = ty == codes["sun_heading"]
-        if sun.any():
-            C_ni = track.C_nb[k[sun]] @ np.swapaxes(track.C_ib[k[sun]], -1, -2)  # rows e, n, u
-            r_src[rover[sun]] = C_ni[:, 1, :]
-            v_src[rover[sun]] = C_ni[:, 2, :]
-        zaru = ty == codes["zaru"]
-        if zaru.any():
-            r_src[rover[zaru]] = eye[ax[zaru]]
-            v_src[rover[zaru], 0] = zaru_interval(track, k[zaru])
-            v_src[rover[zaru], 1] = ax[zaru]
-        dem = ty == codes["dem_height"]
-        if dem.any():  # the ground at the true position and the DEM's normal N there
-            r_src[rover[dem]] = track.r_i[k[dem]]
-            v_src[rover[dem]] = _rover.dem_normal(track)[k[dem]]
-        star = ty == codes["star_attitude"]
-        if star.any():
-            a = ax[star]
-            p, q = eye[(a + 1) % 3], eye[(a + 2) % 3]  # p x q = e_a
-            r_src[rover[star]] = np.einsum("nji,nj->ni", track.C_ib[k[star]], p)  # C_true^T p
-            v_src[rover[star]] = q
+    for sensor in _sensors.REGISTRY:  # each sensor's own row parameters (its module)
+        mine = rover[np.isin(sched.mtype[rover], [kind.code for kind in sensor.kinds])]
+        if mine.size:
+            r_src[mine], v_src[mine] = sensor.row_parameters(track, sched, sched.step[mine], sched.axis[mine])
     return np.ascontiguousarray(r_src), np.ascontiguousarray(v_src)
-
-
-def zaru_interval(track, step):
-    """The IMU interval (n,) int64 whose gyro output a ZARU row at sample ``step`` (n,) uses.
-
-    The interval that ends at the row's sample (the data a causal filter has then) while
-    the rover was at rest over it; at the first sample of a stop (the interval before it
-    still moving: raised-cosine ramp) the one that starts there; at the last sample of the
-    track, the one that ends there. So the interval lies inside the stop unless the stop is a
-    single sample.
-    """
-    step = np.asarray(step, np.int64)
-    last = track.t.size - 1
-    before = np.maximum(step - 1, 0)
-    rest_before = (step >= 1) & (track.speed[before] <= _rover.AT_REST)
-    return np.where(rest_before | (step == last), before, step).astype(np.int64)
 
 
 @dataclass(frozen=True)
