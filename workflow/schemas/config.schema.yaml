@@ -859,6 +859,16 @@ $defs:
           maximum: 2592000
           default: 0.0
           x-unit: s
+        tilt_sigma_deg:
+          description: >-
+            a number in (0, 10] (the inclinometer's white error per tilt axis at rest, deg,
+            architecture +tilt: roll and pitch against the local vertical) -- 0.01 deg (V:
+            Murata SCA121T data sheet, 0.0025 deg resolution at 10 Hz; U as a white error, the
+            offset and its temperature drift not modelled)
+          type: number
+          exclusiveMinimum: 0
+          maximum: 10
+          default: 0.01
     gate:
       description: >-
         a mapping with keys p_false and recover_after (the Monte Carlo filters' chi-square

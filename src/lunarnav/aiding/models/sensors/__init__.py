@@ -16,7 +16,7 @@ leaves every other sensor's draws unchanged. Everything that lists sensors reads
 the configuration (:func:`lunarnav.study.aiding_config.case_rover`).
 """
 
-from lunarnav.aiding.models.sensors import dem, nhc, odometry, star, sun, vo, zaru, zdu, zupt
+from lunarnav.aiding.models.sensors import dem, nhc, odometry, star, sun, tilt, vo, zaru, zdu, zupt
 from lunarnav.aiding.models.sensors._spec import AT_REST, FAMILIES, Kind, RowContext, Sensor, Setting
 
 __all__ = [
@@ -43,6 +43,7 @@ REGISTRY = (
     vo.SENSOR,
     dem.SENSOR,
     zdu.SENSOR,
+    tilt.SENSOR,
 )
 #: Their names.
 SENSORS = tuple(s.name for s in REGISTRY)
