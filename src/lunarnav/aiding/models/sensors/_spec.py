@@ -120,6 +120,9 @@ class Sensor:
         Adds the sensor's covariance rows through ``ctx.add`` (:class:`RowContext`).
     row_parameters : callable ``row_parameters(track, sched, k, axis) -> (rs, vs)`` or None
         The Monte Carlo's row parameters of the sensor's rows at steps ``k`` with their axes.
+    properties : dict of str -> callable
+        Read-only properties the sensor adds to :class:`lunarnav.aiding.models.rover.RoverSensors`
+        (the odometer's ``slip_bursts``, ``slip_psd0``, ...).
     """
 
     name: str
