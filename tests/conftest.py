@@ -127,9 +127,8 @@ def _mechanisation_floor(n_steps, dt, radius=R_MOON, speed=OMEGA_MOON * R_MOON +
     """How far two compilations of the same strapdown navigation may drift apart by rounding.
 
     The IMU-only kernel and both closed-loop filters are compiled with ``fastmath``
-    (:mod:`lunarnav.core._strapdown_kernel`,
-    :mod:`lunarnav.aiding.montecarlo._extended_filter`,
-    :mod:`lunarnav.aiding.montecarlo._gain_filter`): LLVM may fuse multiply-adds and reorder sums
+    (:mod:`lunarnav.core._strapdown_kernel`, :mod:`lunarnav.aiding.montecarlo._history`, one
+    specialisation per filter): LLVM may fuse multiply-adds and reorder sums
     differently in two kernels, two branches of one kernel or for two CPUs, so their
     navigations are equal to rounding, not bit for bit. Model: per step each navigated
     quantity takes ``c = 4`` roundings of relative size ``u = eps / 2`` that may differ, of

@@ -71,8 +71,10 @@ __all__ = [
     "drive_columns",
     "joseph_update",
     "live_states",
+    "nav_entry",
     "propagate",
     "reset_states",
+    "row_dot",
     "resets_of",
     "rows_of",
     "symmetric_update",
@@ -152,20 +154,27 @@ def live_states(P0, q, cpl, reset_state):
 
 
 @njit(cache=True, inline="always")
+def row_dot(hn, nh, idx, val, v, s):
+    """``s + h v``, accumulated onto ``s`` in this order: ``hn[l] v[l]`` for ``l < nh`` (the
+    row on ``[dr, dv, psi]``, :func:`nav_width`), then ``val[q] v[idx[q]]`` (``idx < 0``
+    unused; ``nh`` 0: the further entries alone). The innovation variance ``h P h^T + R``
+    (``v = P h^T``, ``s = R``) and a row's prediction of an estimate (``v = x``)."""
+    for l in range(nh):
+        s += hn[l] * v[l]
+    for q in range(idx.shape[0]):
+        j = idx[q]
+        if j >= 0:
+            s += val[q] * v[j]
+    return s
+
+
+@njit(cache=True, inline="always")
 def p_h(P, hn, idx, val, live, out):
     """``out[i] = (P h^T)_i`` over the ``live`` states, ``h`` as in :func:`joseph_update`."""
-    ne = idx.shape[0]
     nh = nav_width(hn)
     for ii in range(live.shape[0]):
         i = live[ii]
-        acc = 0.0
-        for l in range(nh):
-            acc += P[i, l] * hn[l]
-        for q in range(ne):
-            j = idx[q]
-            if j >= 0:
-                acc += P[i, j] * val[q]
-        out[i] = acc
+        out[i] = row_dot(hn, nh, idx, val, P[i], 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -174,16 +183,8 @@ def scalar_gain(P, hn, idx, val, R, PhT, K, live):
     (the first half of :func:`joseph_update`, and the iterated update's relinearised gains);
     ``PhT`` holds ``P h^T``."""
     nl = live.shape[0]
-    ne = idx.shape[0]
-    nh = nav_width(hn)
     p_h(P, hn, idx, val, live, PhT)
-    s = R
-    for l in range(nh):
-        s += hn[l] * PhT[l]
-    for q in range(ne):
-        j = idx[q]
-        if j >= 0:
-            s += val[q] * PhT[j]
+    s = row_dot(hn, nav_width(hn), idx, val, PhT, R)
     for ii in range(nl):
         i = live[ii]
         K[i] = PhT[i] / s
@@ -225,6 +226,66 @@ def joseph_update(P, hn, idx, val, R, PhT, K, Mh, live):
 
 
 @njit(cache=True, inline="always")
+def nav_entry(Pn, i, j, acc, B, qin):
+    """Entry ``(i, j)`` and ``(j, i)`` of the propagated navigation block ``Pn``: ``acc``
+    (``(F P F^T)_ij``) plus the IMU noise ``(B_k diag(q_in) B_k^T)_ij``, added in that order."""
+    for l in range(6):
+        acc += B[i, l] * qin[l] * B[j, l]
+    Pn[i, j] = acc
+    Pn[j, i] = acc
+
+
+def _slow_block(indexed):
+    """The end of a propagation step, one source for both layouts of ``P``: the slow block
+    ``Phi_s P_ss Phi_s^T + Q_s`` in place (``Phi_s`` diagonal ``phi`` plus the integrating
+    pairs ``cpl``, cross noise ``qx``), then the navigation block from ``Pn`` (9, 9).
+
+    ``indexed`` True (:func:`propagate`): the slow states are ``live[9:nl]`` of a full ``P``;
+    False (:func:`compact_propagate`): they are ``9..nl-1`` of a compact ``P`` and ``live`` is
+    not read. The flag is a constant of the compiled code (a closure's), so the compact
+    kernel's loops run over contiguous memory as if written out. ``Phi_s`` acts on the rows
+    (from the left), then on the rows of ``P^T`` (the columns, from the right): the same
+    element operations in the same order as the two passes written out.
+    """
+
+    @njit(cache=True, inline="always")
+    def phi_rows(M, live, nl, phi, cpl, dt):
+        for aa in range(9, nl):
+            a = live[aa] if indexed else aa
+            f = phi[a - 9]
+            if f != 1.0:
+                for jj in range(9, nl):
+                    M[a, live[jj] if indexed else jj] *= f
+        for e in range(cpl.shape[0]):
+            a, b = cpl[e, 0], cpl[e, 1]
+            for jj in range(9, nl):
+                j = live[jj] if indexed else jj
+                M[a, j] += dt * M[b, j]
+
+    @njit(cache=True, inline="always")
+    def slow_block(P, live, nl, phi, q, cpl, qx, dt, Pn):
+        phi_rows(P, live, nl, phi, cpl, dt)
+        phi_rows(P.T, live, nl, phi, cpl, dt)
+        for aa in range(9, nl):
+            a = live[aa] if indexed else aa
+            P[a, a] += q[a - 9]
+        for e in range(cpl.shape[0]):
+            a, b = cpl[e, 0], cpl[e, 1]
+            P[a, b] += qx[e]
+            P[b, a] += qx[e]
+        for i in range(9):
+            for j in range(9):
+                P[i, j] = Pn[i, j]
+
+    return slow_block
+
+
+_slow_block_live = _slow_block(True)
+_slow_block_compact = _slow_block(False)
+_NO_LIVE = np.zeros(0, np.int64)  # the compact layout's ``live``: not read
+
+
+@njit(cache=True, inline="always")
 def propagate(P, A, G, B, qin, phi, q, cpl, qx, dt, Y, Pn, live):
     """``P <- F P F^T + Q`` for one step (module docstring), in place.
 
@@ -251,10 +312,7 @@ def propagate(P, A, G, B, qin, phi, q, cpl, qx, dt, Y, Pn, live):
                 acc += Y[i, l] * A[j, l]
             for l in range(nd):
                 acc += Y[i, 9 + l] * G[j, l]
-            for l in range(6):
-                acc += B[i, l] * qin[l] * B[j, l]
-            Pn[i, j] = acc
-            Pn[j, i] = acc
+            nav_entry(Pn, i, j, acc, B, qin)
     for i in range(9):
         for cc in range(9, nl):
             c = live[cc]
@@ -264,39 +322,7 @@ def propagate(P, A, G, B, qin, phi, q, cpl, qx, dt, Y, Pn, live):
                     acc += dt * Y[i, cpl[e, 1]]
             P[i, c] = acc
             P[c, i] = acc
-    # slow block: Phi_s P_ss Phi_s^T + Q_s
-    for aa in range(9, nl):
-        a = live[aa]
-        f = phi[a - 9]
-        if f != 1.0:
-            for jj in range(9, nl):
-                P[a, live[jj]] *= f
-    for e in range(nc):
-        a, b = cpl[e, 0], cpl[e, 1]
-        for jj in range(9, nl):
-            j = live[jj]
-            P[a, j] += dt * P[b, j]
-    for aa in range(9, nl):
-        a = live[aa]
-        f = phi[a - 9]
-        if f != 1.0:
-            for ii in range(9, nl):
-                P[live[ii], a] *= f
-    for e in range(nc):
-        a, b = cpl[e, 0], cpl[e, 1]
-        for ii in range(9, nl):
-            i = live[ii]
-            P[i, a] += dt * P[i, b]
-    for aa in range(9, nl):
-        a = live[aa]
-        P[a, a] += q[a - 9]
-    for e in range(nc):
-        a, b = cpl[e, 0], cpl[e, 1]
-        P[a, b] += qx[e]
-        P[b, a] += qx[e]
-    for i in range(9):
-        for j in range(9):
-            P[i, j] = Pn[i, j]
+    _slow_block_live(P, live, nl, phi, q, cpl, qx, dt, Pn)
 
 
 @njit(cache=True, inline="always")
@@ -316,21 +342,8 @@ def symmetric_update(P, hn, idx, val, R, PhT, K, Mh):
     ne = idx.shape[0]
     nh = nav_width(hn)
     for i in range(n):
-        acc = 0.0
-        for l in range(nh):
-            acc += P[i, l] * hn[l]
-        for q in range(ne):
-            j = idx[q]
-            if j >= 0:
-                acc += P[i, j] * val[q]
-        PhT[i] = acc
-    s = R
-    for l in range(nh):
-        s += hn[l] * PhT[l]
-    for q in range(ne):
-        j = idx[q]
-        if j >= 0:
-            s += val[q] * PhT[j]
+        PhT[i] = row_dot(hn, nh, idx, val, P[i], 0.0)
+    s = row_dot(hn, nh, idx, val, PhT, R)
     for i in range(n):
         K[i] = PhT[i] / s
     for i in range(n):
@@ -406,10 +419,7 @@ def compact_propagate(P, F, B, qin, phi, q, cpl, qx, dt, Y, Pn):
             acc = 0.0
             for l in range(nf):
                 acc += Y[i, l] * F[j, l]
-            for l in range(6):
-                acc += B[i, l] * qin[l] * B[j, l]
-            Pn[i, j] = acc
-            Pn[j, i] = acc
+            nav_entry(Pn, i, j, acc, B, qin)
     for i in range(9):
         for c in range(9, n):
             P[i, c] = phi[c - 9] * Y[i, c]
@@ -417,34 +427,7 @@ def compact_propagate(P, F, B, qin, phi, q, cpl, qx, dt, Y, Pn):
             P[i, cpl[e, 0]] += dt * Y[i, cpl[e, 1]]
         for c in range(9, n):
             P[c, i] = P[i, c]
-    # slow block: Phi_s P_ss Phi_s^T + Q_s
-    for a in range(9, n):
-        f = phi[a - 9]
-        if f != 1.0:
-            for j in range(9, n):
-                P[a, j] *= f
-    for e in range(nc):
-        a, b = cpl[e, 0], cpl[e, 1]
-        for j in range(9, n):
-            P[a, j] += dt * P[b, j]
-    for a in range(9, n):
-        f = phi[a - 9]
-        if f != 1.0:
-            for i in range(9, n):
-                P[i, a] *= f
-    for e in range(nc):
-        a, b = cpl[e, 0], cpl[e, 1]
-        for i in range(9, n):
-            P[i, a] += dt * P[i, b]
-    for a in range(9, n):
-        P[a, a] += q[a - 9]
-    for e in range(nc):
-        a, b = cpl[e, 0], cpl[e, 1]
-        P[a, b] += qx[e]
-        P[b, a] += qx[e]
-    for i in range(9):
-        for j in range(9):
-            P[i, j] = Pn[i, j]
+    _slow_block_compact(P, _NO_LIVE, n, phi, q, cpl, qx, dt, Pn)
 
 
 @njit(cache=True, inline="always")

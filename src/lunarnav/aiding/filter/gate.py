@@ -265,13 +265,7 @@ def rejects(res, thr, P, hn, idx, val, R, PhT, live):
     ``P h^T`` is left in ``PhT`` (the update that follows recomputes it).
     """
     _kalman.p_h(P, hn, idx, val, live, PhT)
-    s = R
-    for l in range(_kalman.nav_width(hn)):
-        s += hn[l] * PhT[l]
-    for q in range(idx.shape[0]):
-        j = idx[q]
-        if j >= 0:
-            s += val[q] * PhT[j]
+    s = _kalman.row_dot(hn, _kalman.nav_width(hn), idx, val, PhT, R)
     return res * res > thr * s
 
 
@@ -344,13 +338,7 @@ def inflate(P, res, hn, idx, val, R, PhT, live, whole):
     ``P <- P + a (P h^T)(P h^T)^T``, ``a = (nu^2 - R - h P h^T) / (h P h^T)^2``, only along
     what the row observes. Nothing if ``nu^2 <= S``."""
     _kalman.p_h(P, hn, idx, val, live, PhT)
-    hph = 0.0
-    for l in range(_kalman.nav_width(hn)):
-        hph += hn[l] * PhT[l]
-    for q in range(idx.shape[0]):
-        j = idx[q]
-        if j >= 0:
-            hph += val[q] * PhT[j]
+    hph = _kalman.row_dot(hn, _kalman.nav_width(hn), idx, val, PhT, 0.0)
     nu2 = res * res
     if nu2 <= hph + R or hph <= 0.0:
         return

@@ -474,7 +474,8 @@ def feedback_smooth(gains, res, Cni, out_r, out_v, out_sr, out_sv):
     gains : FeedbackGains
         :func:`feedback_gains` of the covariance analysis the history ran on.
     res : (m,)
-        The history's sequential residuals (:func:`lunarnav.aiding.montecarlo._gain_filter.gain_history`).
+        The history's sequential residuals (``Shared.res`` of
+        :data:`lunarnav.aiding.montecarlo._history.shared_history`).
     Cni : (n_dec, 3, 3)
         Inertial -> error frame at the output samples.
     out_r, out_v : (n_dec, 3) [m, m/s]

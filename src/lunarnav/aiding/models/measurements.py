@@ -299,24 +299,20 @@ class ClockModel:
     drift_sigma: float = 3.0
 
 
+#: The two-way link to an Earth station (kinds ``earth`` and ``dsn``: one link, two names).
+_EARTH_LINK = LinkModel(
+    range_sigma=1.0,
+    range_rate_sigma=1e-4,
+    bias_sigma=2.0,
+    interval=60.0,
+    elevation_mask=0.0,
+    bias_model="pass",
+)
+
 #: Cited defaults per source kind (module docstring; engineering values in config).
 DEFAULT_LINKS = {
-    "dsn": LinkModel(
-        range_sigma=1.0,
-        range_rate_sigma=1e-4,
-        bias_sigma=2.0,
-        interval=60.0,
-        elevation_mask=0.0,
-        bias_model="pass",
-    ),
-    "earth": LinkModel(
-        range_sigma=1.0,
-        range_rate_sigma=1e-4,
-        bias_sigma=2.0,
-        interval=60.0,
-        elevation_mask=0.0,
-        bias_model="pass",
-    ),
+    "dsn": _EARTH_LINK,
+    "earth": _EARTH_LINK,
     "relay": LinkModel(
         range_sigma=1.0,
         range_rate_sigma=5e-3,

@@ -276,7 +276,8 @@ class RadioFix3D:
 
     Attributes
     ----------
-    t : (n_ep,) [s]
+    t, fix, n_used
+        As :class:`RadioFix` (``n_used`` counts every kind).
     position_sigma : (n_ep, 3) [m]
         1-sigma east, north, up of the weighted least-squares fix in the track's error
         frame (true east/north/up, or the polar grid frame near a pole); NaN where no fix.
@@ -285,9 +286,6 @@ class RadioFix3D:
         1-sigma accuracy.
     clock_sigma : (n_ep,) [m]
         1-sigma receiver clock bias (times c) where one-way data are used, else NaN.
-    fix : (n_ep,) bool
-    n_used : (n_ep,) int
-        Measurements used at each epoch (every kind).
     dop : Dop
         DOPs of the one-way (relay) pseudoranges in view, unweighted (:func:`dop`).
     """
@@ -312,11 +310,8 @@ def radio_fix_3d(track, sources, links, index=None, max_horizontal_sigma=MAX_HOR
 
     Parameters
     ----------
-    track : lunarnav.core.tracks.Track
-    sources : sequence of lunarnav.aiding.models.measurements.Source
-    links : mapping kind -> lunarnav.aiding.models.measurements.LinkModel
-    index : int array (n_ep,) or None
-        Track samples of the fix epochs (default: all).
+    track, sources, links, index
+        As :func:`radio_fix`.
     max_horizontal_sigma : float [m]
         A fix whose horizontal 1-sigma exceeds this counts as a gap.
 

@@ -1,41 +1,17 @@
 """Aiding, Monte Carlo wing: the closed-loop aided Monte Carlo and its measurement errors.
 
-The runner (``runner``: ``montecarlo``, ``filter_history``, ``observables``, ...) is
-re-exported here, so ``from lunarnav.aiding import montecarlo; montecarlo.montecarlo(...)``
-reads as one name. Beside it: the seeded measurement-error draws (``measurement_errors``:
-imported from there, the package attribute of that name is the module), the compiled step
-shared by both closed-loop filters (``_closed_loop``), the extended filter
-(``_extended_filter``) and the linearised filter on the covariance analysis' gains
-(``_gain_filter``). Imports the filter and models wings of :mod:`lunarnav.aiding`, never the
-trades (``docs/architecture.md``).
+The runner's public names (``runner.__all__``: ``montecarlo``, ``filter_history``,
+``observables``, ...) are re-exported here, so ``from lunarnav.aiding import montecarlo;
+montecarlo.montecarlo(...)`` reads as one name. Beside it: the seeded measurement-error draws
+(``measurement_errors``: imported from there, the package attribute of that name is the
+module), the closed-loop epoch loop of both filters (``_history``), the compiled steps they
+share (``_closed_loop``), the extended filter's row (``_extended_filter``) and the linearised
+filter's on the covariance analysis' gains (``_gain_filter``). Imports the filter and models
+wings of :mod:`lunarnav.aiding`, never the trades (``docs/architecture.md``).
 """
 
-from lunarnav.aiding.montecarlo.runner import (
-    ENTRY_MODES,
-    GAIN_MODES,
-    ITERATIONS,
-    RANGE_UPDATES,
-    AidedSolution,
-    MonteCarlo,
-    Observables,
-    filter_history,
-    montecarlo,
-    nees_band,
-    observables,
-    row_parameters,
-)
+from lunarnav.aiding.montecarlo import runner as _runner
+from lunarnav.aiding.montecarlo.runner import *  # noqa: F403 (the runner's __all__, re-exported)
 
-__all__ = [
-    "ENTRY_MODES",
-    "GAIN_MODES",
-    "ITERATIONS",
-    "RANGE_UPDATES",
-    "AidedSolution",
-    "MonteCarlo",
-    "Observables",
-    "filter_history",
-    "montecarlo",
-    "nees_band",
-    "observables",
-    "row_parameters",
-]
+#: The runner's public names, one list (the runner's ``__all__``).
+__all__ = list(_runner.__all__)

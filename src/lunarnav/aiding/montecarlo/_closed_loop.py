@@ -1,8 +1,8 @@
 """Compiled steps the two closed-loop filters of the Monte Carlo share (numba, inlined).
 
-The extended Kalman filter (:func:`lunarnav.aiding.montecarlo._extended_filter.extended_history`) and the
+The extended Kalman filter (:func:`lunarnav.aiding.montecarlo._extended_filter.extended_row`) and the
 linearised filter on the covariance analysis' gains
-(:func:`lunarnav.aiding.montecarlo._gain_filter.gain_history`) differ only in where their gains come
+(:func:`lunarnav.aiding.montecarlo._gain_filter.shared_row`) differ only in where their gains come
 from; what they do to the navigation state is the same and lives here once:
 
 * :func:`feed_back` -- apply an epoch's error estimate ``x`` (``r -= dr^``, ``v -= dv^``,
@@ -32,10 +32,12 @@ from; what they do to the navigation state is the same and lives here once:
   clone), the outputs at an output sample, and the end of a sample (the clone taken at a
   baseline start, the compensated IMU step, the slow states' estimates).
 
-Each filter's epoch loop (:func:`lunarnav.aiding.montecarlo._extended_filter.extended_history`,
-:func:`lunarnav.aiding.montecarlo._gain_filter.gain_history`) is these steps in the same order;
-what is its own is the gain (the history's Joseph update, or the covariance analysis' stored gain)
-and the gate's test (the history's ``S``, or the analysis').
+Both filters run one epoch loop (:mod:`lunarnav.aiding.montecarlo._history`)
+of these steps; what is each one's own is its row
+(:func:`lunarnav.aiding.montecarlo._extended_filter.extended_row`,
+:func:`lunarnav.aiding.montecarlo._gain_filter.shared_row`): the gain (the history's Joseph
+update, or the covariance analysis' stored gain) and the gate's test (the history's ``S``, or
+the analysis').
 
 State layout (:mod:`lunarnav.aiding.models.states`): ``[dr_i 0:3, dv_i 3:6, psi_i 6:9, gyro bias
 9:12, gyro scale/non-orthogonality 12:18, accelerometer bias 18:21, accelerometer
@@ -163,25 +165,14 @@ def partial_prediction(hn, nh, x, idx, val):
     updates): ``hn[:nh]`` on ``[dr, dv, psi]`` (``nh`` 6 or 9,
     :func:`lunarnav.aiding.filter._kalman.nav_width`) plus ``val[e]`` at state ``idx[e]``
     (``idx < 0`` unused)."""
-    hx = 0.0
-    for l in range(nh):
-        hx += hn[l] * x[l]
-    for e in range(idx.shape[0]):
-        j = idx[e]
-        if j >= 0:
-            hx += val[e] * x[j]
-    return hx
+    return _kalman.row_dot(hn, nh, idx, val, x, 0.0)
 
 
 @njit(cache=True, inline="always")
 def augmented_prediction(y, idx, val, est):
     """``y`` plus the augmented states' part of a row's prediction: ``val[e] est[idx[e]]``
     (clock, range bias, scale factor: their current estimates ``est``)."""
-    for e in range(idx.shape[0]):
-        j = idx[e]
-        if j >= 0:
-            y += val[e] * est[j]
-    return y
+    return _kalman.row_dot(val, 0, idx, val, est, y)  # nh 0: the entries alone
 
 
 @njit(cache=True, inline="always")

@@ -1,12 +1,11 @@
-"""Compiled closed-loop history of the aided filter as an extended Kalman filter (numba).
+"""The extended Kalman filter's row of the closed-loop history (numba, inlined).
 
 The ``gains="own"`` mode of :func:`lunarnav.aiding.montecarlo.montecarlo` (its module docstring
-has the equations): each history mechanises its own IMU increments with the strapdown engine's
-step (:func:`lunarnav.core._mechanization.advance`), propagates its own covariance with the
-covariance analysis' matrices (:mod:`lunarnav.aiding.filter._kalman`), and at each measurement
-evaluates the row's function and Jacobian at its navigated state
-(:mod:`lunarnav.aiding.models._observation_kernels`), updates (Joseph form; the state-dependent rows
-iterated, :func:`lunarnav.aiding.montecarlo._closed_loop.iterated_update`) and feeds the estimate back.
+has the equations): each history propagates its own covariance with the covariance analysis'
+matrices (:mod:`lunarnav.aiding.filter._kalman`), and at each measurement evaluates the row's
+function and Jacobian at its navigated state (:mod:`lunarnav.aiding.models._observation_kernels`),
+updates (Joseph form; the state-dependent rows iterated,
+:func:`lunarnav.aiding.montecarlo._closed_loop.iterated_update`) and feeds the estimate back.
 With ``Constants.second_order`` (``range_update="second-order"``,
 :data:`lunarnav.aiding.montecarlo.runner.RANGE_UPDATES`) its range rows are the modified truncated
 second-order filter's (Gelb 1974, *Applied Optimal Estimation*, sec. 6.1): ``tr(H_xx P) / 2``
@@ -14,9 +13,14 @@ added to the predicted range and ``tr(H_xx P H_xx P) / 2`` to the innovation var
 gate and the update (:func:`lunarnav.aiding.models._observation_kernels.range_second_order`), the
 range and its Jacobian taken at the epoch's current estimate ``r - x`` (Gelb's expansion point:
 the rows before it in the epoch may have moved the estimate by the prior's size).
-Its twin with the covariance analysis' shared gains is :mod:`lunarnav.aiding.montecarlo._gain_filter`;
-what both do to the navigation state is :mod:`lunarnav.aiding.montecarlo._closed_loop`.
+
+The epoch loop that calls :func:`extended_row` is
+:data:`lunarnav.aiding.montecarlo._history.extended_history`, one source with the linearised
+filter on the covariance analysis' gains (:mod:`lunarnav.aiding.montecarlo._gain_filter`); what
+both do to the navigation state is :mod:`lunarnav.aiding.montecarlo._closed_loop`.
 """
+
+from collections import namedtuple
 
 import numpy as np
 
@@ -25,169 +29,100 @@ from lunarnav.aiding.filter import gate as _gate
 from lunarnav.aiding.models import _observation_kernels as _obs
 from lunarnav.aiding.models.measurements import TYPE_CODES
 from lunarnav.aiding.montecarlo import _closed_loop as _loop
-from lunarnav.core import _mechanization as _mech
 from lunarnav.core.jit import njit
 
-__all__ = ["extended_history"]
+__all__ = ["Extended", "Work", "extended_row", "workspace"]
 
 _ZARU = TYPE_CODES["zaru"]
 
+#: The extended filter's own covariance: the prior ``P0`` (n_state, n_state) and the output
+#: ``out_P`` (n_dec, 3, 3) [m^2] of the position covariance at the output samples.
+Extended = namedtuple("Extended", "P0 out_P")
 
-@njit(cache=True, nogil=True, fastmath=True)
-def extended_history(
-    dth, dvm, truth, rows, z, sensor, book, dyn, const, r0, v0, C0, P0, out_r, out_v, out_P, out_a, out_g,
-    gate, group, recover, rbook, status,
-):  # fmt: skip
-    """One closed-loop history on IMU increments ``dth, dvm`` (n_steps, 3) [rad, m/s] and
-    measurements ``z`` (m,); outputs the errors ``out_r, out_v`` (n_dec, 3), the position
-    covariance ``out_P`` (n_dec, 3, 3), the attitude error ``out_a`` (n_dec, 3) and the gyro
-    bias estimate ``out_g`` (n_dec, 3) [rad/s] at the output samples. ``gate`` (m,): each row's
-    chi-square threshold on ``nu^2 / S`` (0: not gated; :mod:`lunarnav.aiding.filter.gate`);
-    ``group`` (m,) each row's gate group, ``recover`` the gate's ``recover_after`` (0: no
-    lock-out recovery) and ``rbook`` its :func:`lunarnav.aiding.filter.gate.recovery_book`;
-    ``status`` (m,) int8 output, each row's :data:`lunarnav.aiding.filter.gate.ACCEPTED` or
-    ``REJECTED`` (0: not processed)."""
-    dec = truth.dec
-    m_step, m_type, m_idx, m_val, m_R, m_ok = rows.step, rows.mtype, rows.idx, rows.val, rows.R, rows.usable
-    r_src, v_src = rows.r_src, rows.v_src
-    Mg, gm_off = sensor.Mg, sensor.gm_off
-    fb_sign, clone_steps, c0, rs = book.fb_sign, book.clone_steps, book.clone0, book.resets
-    A, G, B, qin, phi, q, cpl, qx, dt = (
-        dyn.A,
-        dyn.G,
-        dyn.B,
-        dyn.qin,
-        dyn.phi,
-        dyn.q,
-        dyn.couplings,
-        dyn.q_cross,
-        dyn.dt,
-    )
-    gm, omega, n_iter, nominal = const.gm, const.omega, const.iterations, const.nominal
-    second = const.second_order
-    n_steps = dth.shape[0]
+#: The history's covariance ``P`` and the work arrays of its propagation (``Y, Pn``) and updates
+#: (``PhT, K, Mh``; ``hn`` the row's Jacobian on ``[dr, dv, psi]``, ``vrow`` its entries at the
+#: state, ``iw`` the iterated update's, ``no_h`` of size 0: no Jacobian), ``live`` the states
+#: :func:`lunarnav.aiding.filter._kalman.live_states` keeps.
+Work = namedtuple("Work", "P Y Pn PhT K Mh live hn vrow iw no_h")
+
+
+@njit(cache=True, inline="always")
+def workspace(P0, dyn, rs, n_val):
+    """The history's :data:`Work` (``P`` a copy of the prior ``P0``; ``n_val`` the rows' entry
+    count)."""
     d = P0.shape[0]
-    P = P0.copy()
-    Y = np.zeros((9, d))
-    Pn = np.empty((9, 9))
-    PhT = np.zeros(d)
-    K = np.zeros(d)
-    Mh = np.zeros(d)
-    live = _kalman.live_states(P0, q, cpl, np.concatenate((rs.reset_state, rs.copy_dst)))
-    hn = np.empty(9)
-    vrow = np.empty(m_val.shape[1])
-    pr = r0.copy()  # the visual odometry's cloned pose (position, C_ib) and its sample
-    pC = C0.copy()
-    no_h = np.empty(0)
-    kc = 0
-    ci = 0
-    qi = 0
+    live = _kalman.live_states(P0, dyn.q, dyn.couplings, np.concatenate((rs.reset_state, rs.copy_dst)))
     # work arrays of the iterated update: x0, x_i, estimates at x_i, h, entries, r_i, v_i, C_i
-    iw = (np.zeros(d), np.zeros(d), np.zeros(d), np.empty(9), np.empty(m_val.shape[1]))
+    iw = (np.zeros(d), np.zeros(d), np.zeros(d), np.empty(9), np.empty(n_val))
     iw = (*iw, np.empty(3), np.empty(3), np.empty((3, 3)))
-    r = r0.copy()
-    v = v0.copy()
-    C = C0.copy()
-    est = np.zeros(d)  # sensor and augmented estimates (state-indexed; nav entries unused)
-    x = np.zeros(d)
-    eg = np.empty(3)
-    ea = np.empty(3)
-    n_m = m_step.shape[0]
-    mi = 0
-    di = 0
-    ri = 0
-    gx, gy, gz = _mech.gravity(r[0], r[1], r[2], gm)
-    for k in range(n_steps + 1):
-        ri = _kalman.reset_states(P, k, rs.reset_step, rs.reset_state, rs.reset_sigma, ri, est)
-        if mi < n_m and m_step[mi] == k:
-            for i in range(d):
-                x[i] = 0.0
-            while mi < n_m and m_step[mi] == k:
-                if not m_ok[mi]:
-                    mi += 1
-                    continue
-                # ---- the gate's lock-out recovery (lunarnav.aiding.filter.gate): how the row is met
-                g = group[mi]
-                mode, thr = _loop.row_admission(gate[mi], g, rbook)
-                if mode == 0:  # its source excluded
-                    status[mi] = _gate.REJECTED
-                    mi += 1
-                    continue
-                if m_type[mi] == _ZARU or (n_iter > 0 and _obs.state_dependent_entries(m_type[mi])):
-                    if m_type[mi] == _ZARU:
-                        st = _loop.zaru_update(
-                            z[mi], dth, est, Mg, gm_off, r, v, C, r_src[mi], v_src[mi], dt, hn, x,
-                            m_idx[mi], m_val[mi], m_R[mi], P, PhT, K, Mh, live, thr,
-                        )  # fmt: skip
-                    else:
-                        st = _loop.iterated_update(
-                            m_type[mi], z[mi], r, v, C, r_src[mi], v_src[mi], m_idx[mi], m_val[mi],
-                            m_R[mi], est, fb_sign, x, P, PhT, K, Mh, live, n_iter, nominal, iw, thr,
-                        )  # fmt: skip
-                    if thr > 0.0:  # a re-admission's window starts with the group's next row
-                        _gate.after_test(g, st == _gate.REJECTED, rbook, recover, 0)
-                    status[mi] = st
-                    mi += 1
-                    continue
-                vr = m_val[mi]
-                Rm = m_R[mi]
-                if second and _obs.is_range(m_type[mi]):
-                    # the modified truncated second-order filter's range row (Gelb 1974, sec. 6.1),
-                    # expanded about the epoch's current estimate r - x: its range and Jacobian
-                    # there, tr(H_xx P) / 2 on the prediction and tr(H_xx P H_xx P) / 2 on S
-                    rx = iw[5]
-                    for a in range(3):
-                        rx[a] = r[a] - x[a]
-                    y = _obs.evaluate(m_type[mi], rx, v, C, r_src[mi], v_src[mi], hn)
-                    y = _loop.augmented_prediction(y, m_idx[mi], vr, est) - z[mi]
-                    hx = _loop.partial_prediction(hn, _kalman.nav_width(hn), x, m_idx[mi], vr)
-                    hx -= hn[0] * x[0] + hn[1] * x[1] + hn[2] * x[2]  # the position: in y already
-                    b2, c2 = _obs.range_second_order(rx, r_src[mi], P)
-                    res = y - hx + b2
-                    Rm += c2
-                else:
-                    # innovation at the navigated state: y = h(nav) + (augmented estimates) - z
-                    y = _loop.predict(
-                        m_type[mi], r, v, C, r_src[mi], v_src[mi], pr, pC, (k - kc) * dt, hn, vr, no_h
-                    )
-                    if _obs.state_dependent_entries(m_type[mi]):
-                        for e in range(vrow.shape[0]):
-                            vrow[e] = vr[e]
-                        _obs.augmented_entries(m_type[mi], y, m_idx[mi], vrow, est, hn, nominal)
-                        vr = vrow
-                    y = _loop.augmented_prediction(y, m_idx[mi], vr, est) - z[mi]
-                    hx = _loop.partial_prediction(hn, _kalman.nav_width(hn), x, m_idx[mi], vr)
-                    res = _obs.wrap(m_type[mi], y - hx)  # angles: to (-pi, pi]
-                # ---- the innovation gate (lunarnav.aiding.filter.gate): a rejected row is skipped
-                if thr > 0.0:
-                    rej = _gate.rejects(res, thr, P, hn, m_idx[mi], vr, Rm, PhT, live)
-                    act = _gate.after_test(g, rej, rbook, recover, 0)
-                    if act == 1:
-                        status[mi] = _gate.REJECTED
-                        mi += 1
-                        continue
-                    if act >= 2:  # re-admitted: the covariance inflated to the row's NIS
-                        _gate.inflate(P, res, hn, m_idx[mi], vr, Rm, PhT, live, act == 3)
-                status[mi] = _gate.ACCEPTED
-                _kalman.joseph_update(P, hn, m_idx[mi], vr, Rm, PhT, K, Mh, live)
-                for i in range(d):
-                    x[i] += K[i] * res
-                mi += 1
-            gx, gy, gz = _loop.end_epoch(x, r, v, C, est, fb_sign, const, c0, pr, pC)
-        if di < dec.shape[0] and dec[di] == k:
-            _loop.history_out(r, v, C, est, truth, k, omega, out_r[di], out_v[di], out_a[di], out_g[di])
-            for a in range(3):
-                for b in range(3):
-                    out_P[di, a, b] = P[a, b]
-            di += 1
-        if k == n_steps:
-            break
-        # ---- the clone copies at the end of the sample (covariance and cloned pose)
-        ci = _kalman.copy_states(P, k, rs.copy_step, rs.copy_dst, rs.copy_src, ci)
-        # ---- the cloned pose, the compensated IMU step, the slow states' estimates
-        qi, kc, gx, gy, gz = _loop.end_sample(
-            k, clone_steps, qi, kc, dth[k], dvm[k], est, sensor, dyn, const, eg, ea, r, v, C, gx, gy, gz,
-            pr, pC,
-        )  # fmt: skip
-        _kalman.propagate(P, A[k], G[k], B[k], qin, phi, q, cpl, qx, dt, Y, Pn, live)
-    return 0
+    return Work(
+        P0.copy(), np.zeros((9, d)), np.empty((9, 9)), np.zeros(d), np.zeros(d), np.zeros(d), live,
+        np.empty(9), np.empty(n_val), iw, np.empty(0),
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def extended_row(
+    mi, k, kc, thr, g, z, dth, rows, sensor, book, dyn, const, recover, rbook, r, v, C, pr, pC, est, x, w
+):  # fmt: skip
+    """The extended filter's update on row ``mi`` of sample ``k`` (``kc`` the clone's sample,
+    ``thr`` the row's gate threshold and ``g`` its group,
+    :func:`lunarnav.aiding.montecarlo._closed_loop.row_admission`) with the :func:`workspace`
+    ``w``: its innovation and Jacobian at the navigated state ``r, v, C`` (and cloned pose
+    ``pr, pC``), the gate on the history's own ``S``, the Joseph update and ``x += K res``.
+    Returns the row's gate status."""
+    P, PhT, K, Mh, live, hn, vrow, iw = w.P, w.PhT, w.K, w.Mh, w.live, w.hn, w.vrow, w.iw
+    ty, idx, vr, Rm = rows.mtype[mi], rows.idx[mi], rows.val[mi], rows.R[mi]
+    rsrc, vsrc = rows.r_src[mi], rows.v_src[mi]
+    nominal = const.nominal
+    if ty == _ZARU or (const.iterations > 0 and _obs.state_dependent_entries(ty)):
+        if ty == _ZARU:
+            st = _loop.zaru_update(
+                z[mi], dth, est, sensor.Mg, sensor.gm_off, r, v, C, rsrc, vsrc, dyn.dt, hn, x, idx, vr, Rm, P,
+                PhT, K, Mh, live, thr,
+            )  # fmt: skip
+        else:
+            st = _loop.iterated_update(
+                ty, z[mi], r, v, C, rsrc, vsrc, idx, vr, Rm, est, book.fb_sign, x, P, PhT, K, Mh, live,
+                const.iterations, nominal, iw, thr,
+            )  # fmt: skip
+        if thr > 0.0:  # a re-admission's window starts with the group's next row
+            _gate.after_test(g, st == _gate.REJECTED, rbook, recover, 0)
+        return st
+    if const.second_order and _obs.is_range(ty):
+        # the modified truncated second-order filter's range row (Gelb 1974, sec. 6.1),
+        # expanded about the epoch's current estimate r - x: its range and Jacobian
+        # there, tr(H_xx P) / 2 on the prediction and tr(H_xx P H_xx P) / 2 on S
+        rx = iw[5]
+        for a in range(3):
+            rx[a] = r[a] - x[a]
+        y = _obs.evaluate(ty, rx, v, C, rsrc, vsrc, hn)
+        y = _loop.augmented_prediction(y, idx, vr, est) - z[mi]
+        hx = _loop.partial_prediction(hn, _kalman.nav_width(hn), x, idx, vr)
+        hx -= hn[0] * x[0] + hn[1] * x[1] + hn[2] * x[2]  # the position: in y already
+        b2, c2 = _obs.range_second_order(rx, rsrc, P)
+        res = y - hx + b2
+        Rm += c2
+    else:
+        # innovation at the navigated state: y = h(nav) + (augmented estimates) - z
+        y = _loop.predict(ty, r, v, C, rsrc, vsrc, pr, pC, (k - kc) * dyn.dt, hn, vr, w.no_h)
+        if _obs.state_dependent_entries(ty):
+            for e in range(vrow.shape[0]):
+                vrow[e] = vr[e]
+            _obs.augmented_entries(ty, y, idx, vrow, est, hn, nominal)
+            vr = vrow
+        y = _loop.augmented_prediction(y, idx, vr, est) - z[mi]
+        hx = _loop.partial_prediction(hn, _kalman.nav_width(hn), x, idx, vr)
+        res = _obs.wrap(ty, y - hx)  # angles: to (-pi, pi]
+    # ---- the innovation gate (lunarnav.aiding.filter.gate): a rejected row is skipped
+    if thr > 0.0:
+        rej = _gate.rejects(res, thr, P, hn, idx, vr, Rm, PhT, live)
+        act = _gate.after_test(g, rej, rbook, recover, 0)
+        if act == 1:
+            return _gate.REJECTED
+        if act >= 2:  # re-admitted: the covariance inflated to the row's NIS
+            _gate.inflate(P, res, hn, idx, vr, Rm, PhT, live, act == 3)
+    _kalman.joseph_update(P, hn, idx, vr, Rm, PhT, K, Mh, live)
+    for i in range(x.shape[0]):
+        x[i] += K[i] * res
+    return _gate.ACCEPTED

@@ -114,8 +114,8 @@ errors of each history (:func:`_prepare`, :func:`_observables`), the per-history
 (:func:`_run_history`, :func:`filter_history`), the run over histories with its NEES
 (:func:`montecarlo`, :func:`nees_band`) and the exported observables (:func:`observables`)
 share one preparation, so the observables a downstream filter reads are the very ones this
-filter saw; the compiled per-history filters live in their own modules
-(:mod:`lunarnav.aiding.montecarlo._extended_filter`, ``_gain_filter``, ``_closed_loop``).
+filter saw; the compiled epoch loop and the row updates live in their own modules
+(:mod:`lunarnav.aiding.montecarlo._history`, ``_extended_filter``, ``_gain_filter``).
 """
 
 from collections import namedtuple
@@ -133,7 +133,7 @@ from lunarnav.aiding.models import _observation_kernels as _obs
 from lunarnav.aiding.models import faults as _faults
 from lunarnav.aiding.models import rover as _rover
 from lunarnav.aiding.models.measurements import DEFAULT_CLOCK, TYPE_CODES
-from lunarnav.aiding.montecarlo import _extended_filter, _gain_filter
+from lunarnav.aiding.montecarlo import _extended_filter, _gain_filter, _history
 from lunarnav.aiding.montecarlo.measurement_errors import (
     fault_errors,
     measurement_errors,
@@ -665,59 +665,15 @@ def _run_history(
     if status is None:
         status = np.zeros(run.sched.step.size, np.int8)
     book = _gate.recovery_book(int(run.group.max(initial=-1)) + 2)  # column -1: rows of no group
-    if shared is not None:
-        _gain_filter.gain_history(
-            np.ascontiguousarray(dth, dtype=float),
-            np.ascontiguousarray(dvm, dtype=float),
-            run.truth,
-            rows,
-            shared[0],
-            np.ascontiguousarray(z, dtype=float),
-            run.sensor,
-            run.book,
-            run.dyn,
-            run.const,
-            np.ascontiguousarray(r0, dtype=float),
-            np.ascontiguousarray(v0, dtype=float),
-            np.ascontiguousarray(C0, dtype=float),
-            out_r,
-            out_v,
-            out_a,
-            res,
-            out_g,
-            run.gate,
-            shared[1],
-            run.group,
-            run.recover,
-            book,
-            status,
-        )
-        return
-    _extended_filter.extended_history(
-        np.ascontiguousarray(dth, dtype=float),
-        np.ascontiguousarray(dvm, dtype=float),
-        run.truth,
-        rows,
-        np.ascontiguousarray(z, dtype=float),
-        run.sensor,
-        run.book,
-        run.dyn,
-        run.const,
-        np.ascontiguousarray(r0, dtype=float),
-        np.ascontiguousarray(v0, dtype=float),
-        np.ascontiguousarray(C0, dtype=float),
-        run.P0,
-        out_r,
-        out_v,
-        out_P,
-        out_a,
-        out_g,
-        run.gate,
-        run.group,
-        run.recover,
-        book,
-        status,
-    )
+    if shared is None:
+        history, own = _history.extended_history, _extended_filter.Extended(run.P0, out_P)
+    else:
+        history, own = _history.shared_history, _gain_filter.Shared(shared[0], shared[1], res, np.empty(0))
+    dth, dvm, z, r0, v0, C0 = (np.ascontiguousarray(a, dtype=float) for a in (dth, dvm, z, r0, v0, C0))
+    history(
+        dth, dvm, run.truth, rows, z, run.sensor, run.book, run.dyn, run.const, r0, v0, C0, out_r, out_v,
+        out_a, out_g, run.gate, run.group, run.recover, book, status, own,
+    )  # fmt: skip
 
 
 def _shared_gains(cov, gains, range_update="linear"):
