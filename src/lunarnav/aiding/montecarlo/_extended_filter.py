@@ -1,4 +1,4 @@
-"""The extended Kalman filter's row of the closed-loop history (numba, inlined).
+"""The extended Kalman filter's row of the closed-loop history (numba).
 
 The ``gains="own"`` mode of :func:`lunarnav.aiding.montecarlo.montecarlo` (its module docstring
 has the equations): each history propagates its own covariance with the covariance analysis'
@@ -18,6 +18,8 @@ The epoch loop that calls :func:`extended_row` is
 :data:`lunarnav.aiding.montecarlo._history.extended_history`, one source with the linearised
 filter on the covariance analysis' gains (:mod:`lunarnav.aiding.montecarlo._gain_filter`); what
 both do to the navigation state is :mod:`lunarnav.aiding.montecarlo._closed_loop`.
+:func:`extended_row` is a compiled function of its own, called by the loop (with the loop's
+flags, ``fastmath``), not inlined into it: :mod:`lunarnav.aiding.montecarlo._history` says why.
 """
 
 from collections import namedtuple
@@ -61,7 +63,7 @@ def workspace(P0, dyn, rs, n_val):
     )  # fmt: skip
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, fastmath=True)
 def extended_row(
     mi, k, kc, thr, g, z, dth, rows, sensor, book, dyn, const, recover, rbook, r, v, C, pr, pC, est, x, w
 ):  # fmt: skip

@@ -23,6 +23,17 @@ Both are compiled from the one source in :func:`_closed_loop_history`: the facto
 filter's branches before typing and each filter's machine code holds only its own steps, with
 the same flags (``fastmath``). Each is cached on its own (numba keys a closure's cache entry by
 its cell contents; the folder by the package's source, :mod:`lunarnav.core.jit`).
+
+The rows are called, not inlined (``inline="always"``): numba's inliner copies a callee's IR
+block by block, each copy with the callee's whole variable scope, so its cost grows with the
+square of the callee's size, and the extended row holds the iterated, ZARU and Joseph updates
+with their observation kernels. Inlined, the row made the extended loop's inlining pass 61 s
+of a 128 s compile against 17 s of 70 s for the loop written out (benchmarks/aiding.py
+``--hours 0.1 --histories 2 --threads 1``, fresh cache, CPU seconds); compiled on its own it is
+typed and lowered once, with the loop's flags, so both filters' products stay bit-identical
+(nothing is computed across the call: the row reads and writes the loop's arrays). The row's
+sample ``kc`` and index ``mi`` start as ``np.int64(0)``: from a literal ``0`` numba typed the
+call while the loop's phi was still ``Literal[int](0)`` and compiled the row twice.
 """
 
 import numpy as np
@@ -95,7 +106,9 @@ def _closed_loop_history(extended):
             d = own.gains.shape[1]
         pr = r0.copy()  # the visual odometry's cloned pose (position, C_ib) and its sample
         pC = C0.copy()
-        kc = 0
+        # the row's sample and index typed int64 from the start: from a literal 0 numba would
+        # compile the row function twice (once while the loop's phi still types them Literal[int])
+        kc = np.int64(0)
         ci = 0
         qi = 0
         r = r0.copy()
@@ -106,7 +119,7 @@ def _closed_loop_history(extended):
         eg = np.empty(3)
         ea = np.empty(3)
         n_m = m_step.shape[0]
-        mi = 0
+        mi = np.int64(0)
         di = 0
         ri = 0
         gx, gy, gz = _mech.gravity(r[0], r[1], r[2], const.gm)
