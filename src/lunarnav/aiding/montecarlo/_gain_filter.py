@@ -1,4 +1,4 @@
-"""The linearised filter's row of the closed-loop history, on the covariance analysis' gains (numba).
+"""The linearised filter's row of the closed-loop history, on the covariance analysis' gains (numba, inlined).
 
 The ``gains="covariance"`` mode of :func:`lunarnav.aiding.montecarlo.montecarlo`: the
 linearised Kalman filter about the reference (true) trajectory. Each history mechanises
@@ -20,9 +20,9 @@ relative ``O(|e| / rho)`` and their corrections -- the gain times an innovation 
 (``docs/physics.md#aided-monte-carlo``).
 
 The epoch loop that calls :func:`shared_row` is
-:data:`lunarnav.aiding.montecarlo._history.shared_history`, one source with the extended filter's;
-like :func:`lunarnav.aiding.montecarlo._extended_filter.extended_row`, :func:`shared_row` is
-compiled on its own with the loop's flags (``fastmath``) and called, not inlined.
+:data:`lunarnav.aiding.montecarlo._history.shared_history`, one source with the extended filter's.
+Unlike the extended filter's row, :func:`shared_row` is small and inlined into the loop (about
+5 s of compile more than calling it; the products are the same either way).
 """
 
 from collections import namedtuple
@@ -45,7 +45,7 @@ _ZARU = TYPE_CODES["zaru"]
 Shared = namedtuple("Shared", "gains S res no_h")
 
 
-@njit(cache=True, nogil=True, fastmath=True)
+@njit(cache=True, inline="always")
 def shared_row(mi, k, kc, thr, g, z, dth, rows, sensor, dyn, recover, rbook, r, v, C, pr, pC, est, x, shared):
     """The linearised filter's update on row ``mi`` of sample ``k`` (``kc`` the clone's sample,
     ``thr`` the row's gate threshold and ``g`` its group,

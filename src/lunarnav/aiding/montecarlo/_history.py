@@ -24,16 +24,18 @@ filter's branches before typing and each filter's machine code holds only its ow
 the same flags (``fastmath``). Each is cached on its own (numba keys a closure's cache entry by
 its cell contents; the folder by the package's source, :mod:`lunarnav.core.jit`).
 
-The rows are called, not inlined (``inline="always"``): numba's inliner copies a callee's IR
-block by block, each copy with the callee's whole variable scope, so its cost grows with the
-square of the callee's size, and the extended row holds the iterated, ZARU and Joseph updates
-with their observation kernels. Inlined, the row made the extended loop's inlining pass 61 s
-of a 128 s compile against 17 s of 70 s for the loop written out (benchmarks/aiding.py
-``--hours 0.1 --histories 2 --threads 1``, fresh cache, CPU seconds); compiled on its own it is
-typed and lowered once, with the loop's flags, so both filters' products stay bit-identical
-(nothing is computed across the call: the row reads and writes the loop's arrays). The row's
-sample ``kc`` and index ``mi`` start as ``np.int64(0)``: from a literal ``0`` numba typed the
-call while the loop's phi was still ``Literal[int](0)`` and compiled the row twice.
+The extended filter's row is called, not inlined (``inline="always"``): numba's inliner copies
+a callee's IR block by block, each copy with the callee's whole variable scope, so its cost grows
+with the square of the callee's size, and the extended row holds the iterated, ZARU and Joseph
+updates with their observation kernels. Inlined, the row made the extended loop's inlining pass
+61 s of a 128 s compile against 17 s of 70 s for the loop written out (benchmarks/aiding.py
+``--hours 0.1 --histories 2 --threads 1``, fresh cache, CPU seconds); compiled on its own, with
+the loop's flags, it is typed and lowered once and the extended filter's products stay
+bit-identical (nothing is computed across the call: the row reads and writes the loop's arrays).
+The linearised filter's row is small and stays inlined
+(:mod:`lunarnav.aiding.montecarlo._gain_filter`). The row's sample ``kc`` and index ``mi`` start
+as ``np.int64(0)``: from a literal ``0`` numba typed the call while the loop's phi was still
+``Literal[int](0)`` and compiled the row twice.
 """
 
 import numpy as np
