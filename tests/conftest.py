@@ -16,6 +16,7 @@ import os
 import shutil
 import subprocess
 import sys
+import types
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -46,11 +47,93 @@ TINY = {
 }
 
 
+def pytest_configure(config):
+    """Under ``pytest -n N`` (pytest-xdist) distribute with ``loadgroup``, not ``load``.
+
+    A module- or session-scoped fixture is built once per *worker* that runs one of its tests;
+    with ``load`` the tests of a module land on both workers and both build its workflow run
+    (``study``, ``edge_study``, ...). :func:`pytest_collection_modifyitems` puts the users of
+    such a fixture in one ``xdist_group``, which ``loadgroup`` sends to a single worker
+    (docs/testing.md, "Where the slow tests run"). Set here rather than as ``--dist`` in
+    ``addopts``, so ``-p no:xdist`` and ``-n 0`` keep working and the README's command stays
+    ``pytest -q -n auto``. The scopes go out in collection order (no re-sorting by size), which
+    :func:`pytest_collection_modifyitems` arranges longest first.
+    """
+    explicit = any(a.startswith("--dist") for a in config.invocation_params.args)
+    if getattr(config.option, "dist", "no") == "load" and not explicit:
+        config.option.dist = "loadgroup"  # the controller: -n N without a --dist of the caller's
+        config.option.loadscopereorder = False
+    if hasattr(config, "workerinput"):
+        config.option.loadgroup = True  # a worker: report each test's group to the controller
+
+
+#: The in-process entry of the Monte Carlo filters (their compiled kernels).
+_MC_RUNNER = "lunarnav.aiding.montecarlo.runner"
+
+
+def _calls_the_monte_carlo_filters(module):
+    """Whether a test module imports the Monte Carlo runner (the module or a name from it)."""
+    for value in vars(module).values():
+        name = value.__name__ if isinstance(value, types.ModuleType) else getattr(value, "__module__", None)
+        if name == _MC_RUNNER:
+            return True
+    return False
+
+
+def _shared_fixture_group(item):
+    """The ``xdist_group`` of a test sharing something expensive, else None.
+
+    - ``study`` (this file, session scope): one group for all its users.
+    - ``montecarlo``: every test of a module that runs the Monte Carlo filters in process.
+      On a cold cache (CI's fresh venv) the first call of the extended or the gain filter
+      compiles it for a minute or more; a second worker calling it meanwhile compiles it again
+      (the on-disk cache is written only at the end). Measured (2026-12-25, cold cache):
+      test_aiding's Monte Carlo test and test_gate_recovery's idle-recovery test [own] took
+      145 s and 103 s on two workers, each compiling the extended filter; one after the other
+      in one process 61 s and 0.3 s. One worker: each kernel compiles once per suite.
+    - a module-scoped fixture of the test's own module: one group per module.
+    """
+    names = getattr(item, "fixturenames", ())
+    if "study" in names:
+        return "study"
+    if getattr(item, "module", None) is not None and _calls_the_monte_carlo_filters(item.module):
+        return "montecarlo"
+    info = getattr(item, "_fixtureinfo", None)
+    if info is None:
+        return None
+    for name in names:
+        defs = info.name2fixturedefs.get(name) or ()
+        if any(d.scope == "module" and d.func.__module__ == item.module.__name__ for d in defs):
+            return item.nodeid.split("::", 1)[0]
+    return None
+
+
+@pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(config, items):
-    """Mark the tests that need the workflow run (the ``study`` fixture) as slow."""
+    """Mark the tests that need the workflow run (the ``study`` fixture) as slow; group the
+    users of a shared fixture for one worker; run the slow tests first.
+
+    Ordering (:func:`_start_rank`): with two workers a long test started last leaves the other
+    worker idle, so the largest groups go first, then the other groups and the ``slow`` tests,
+    and the many short ones after them fill both workers to the end. The order within each part is
+    the files' (a stable sort); no test depends on another's having run.
+    """
     for item in items:
         if "study" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.slow)
+        group = _shared_fixture_group(item)
+        if group is not None:
+            item.add_marker(pytest.mark.xdist_group(group))
+    items.sort(key=_start_rank)
+
+
+def _start_rank(item):
+    """0: the two largest groups (``montecarlo``, ``study``); 1: the other groups and the
+    ``slow`` tests; 2: the rest."""
+    group = _shared_fixture_group(item)
+    if group in ("montecarlo", "study"):
+        return 0
+    return 1 if group or item.get_closest_marker("slow") else 2
 
 
 def snakemake(workdir, *args, check=True):
