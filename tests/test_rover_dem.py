@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import pytest
+from plane_terrain import Plane
 from scipy.stats import chi2
 
 from lunarnav.aiding.filter import covariance
@@ -28,27 +29,6 @@ from lunarnav.terrain import drape as D
 LAT, LON = -89.5 * DEG, 200.0 * DEG
 NAV = imu.resolve_imu("navigation-grade")
 DEM = R.TYPE_CODES["dem_height"]
-
-
-class Plane:
-    """A plane of slope ``s`` rising towards azimuth ``beta`` through (lat, lon) at height 0
-    (``h(u) = R_MOON s (u . g0)``, gradient ``s (g0 - (g0 . u) u)`` per metre on ``R_MOON``)."""
-
-    finest_cell = 40.0
-    grids = ()
-
-    def __init__(self, lat, lon, slope, beta):
-        C = frames.C_mn(lat, lon)
-        self.g0 = math.sin(beta) * C[:, 0] + math.cos(beta) * C[:, 1]
-        self.s = slope
-
-    def evaluate(self, u):
-        u = np.atleast_2d(u)
-        dot = u @ self.g0
-        return np.ones(len(u), bool), R_MOON * self.s * dot, self.s * (self.g0[None, :] - dot[:, None] * u)
-
-    def describe(self):
-        return f"a plane of slope {math.degrees(math.atan(self.s)):.1f} deg"
 
 
 def _static_on(plane, duration=60.0):

@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import pytest
+from plane_terrain import Plane
 from scipy.stats import chi2
 
 from lunarnav.aiding.filter import covariance
@@ -22,7 +23,7 @@ from lunarnav.aiding.models import _observation_kernels as K
 from lunarnav.aiding.models import rover as R
 from lunarnav.aiding.montecarlo import runner as mc_
 from lunarnav.core import frames, imu, tracks
-from lunarnav.core.constants import DEG, R_MOON
+from lunarnav.core.constants import DEG
 from lunarnav.study import aiding_config as acfg
 from lunarnav.terrain import drape as D
 
@@ -62,26 +63,6 @@ def test_no_rows_while_moving_and_a_bad_sigma_is_refused_in_one_line():
     for bad in (0.0, -1.0, math.nan):
         with pytest.raises(ValueError, match=r"^rover tilt_sigma: must be a finite number > 0 rad"):
             R.RoverSensors(sensors=("tilt",), tilt_sigma=bad)
-
-
-class Plane:
-    """A plane of slope ``s`` rising towards azimuth ``beta`` (tests/test_rover_dem.py)."""
-
-    finest_cell = 40.0
-    grids = ()
-
-    def __init__(self, lat, lon, slope, beta):
-        C = frames.C_mn(lat, lon)
-        self.g0 = math.sin(beta) * C[:, 0] + math.cos(beta) * C[:, 1]
-        self.s = slope
-
-    def evaluate(self, u):
-        u = np.atleast_2d(u)
-        dot = u @ self.g0
-        return np.ones(len(u), bool), R_MOON * self.s * dot, self.s * (self.g0[None, :] - dot[:, None] * u)
-
-    def describe(self):
-        return "a plane"
 
 
 def _numerical_jacobian(r, v, C, rs, vs):

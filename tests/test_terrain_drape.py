@@ -12,39 +12,13 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from plane_terrain import Plane
 
 from lunarnav.core import frames, strapdown, tracks
 from lunarnav.core.constants import DEG, GM_MOON, OMEGA_MOON, R_MOON
 from lunarnav.core.errors import ConfigError
 from lunarnav.terrain import drape as D
 from lunarnav.terrain.grid import unit_vector
-
-
-class Plane:
-    """A plane of slope ``s`` rising towards azimuth ``beta`` through a point (lat, lon) at height 0.
-
-    ``h(u) = R_MOON s (u . g0)`` with ``g0`` the horizontal unit vector of ``beta`` there: in the
-    tangent plane at the point ``h = s x`` (``x`` the distance towards ``beta``); its gradient per
-    metre on ``R_MOON`` is exactly ``s (g0 - (g0 . u) u)`` everywhere.
-    """
-
-    finest_cell = 40.0
-    grids = ()
-
-    def __init__(self, lat, lon, slope, beta):
-        C = frames.C_mn(lat, lon)
-        self.g0 = math.sin(beta) * C[:, 0] + math.cos(beta) * C[:, 1]
-        self.s = slope
-
-    def evaluate(self, u):
-        u = np.atleast_2d(u)
-        dot = u @ self.g0
-        grad = self.s * (self.g0[None, :] - dot[:, None] * u)
-        return np.ones(len(u), bool), R_MOON * self.s * dot, grad
-
-    def describe(self):
-        return f"a plane of slope {math.degrees(math.atan(self.s)):.1f} deg"
-
 
 LAT, LON = -89.5 * DEG, 200.0 * DEG  # near the pole, where the tracks of issue 27 drive
 SIGMA = 40.0
