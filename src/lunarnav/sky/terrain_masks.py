@@ -46,7 +46,7 @@ from lunarnav.core.errors import ConfigError
 from lunarnav.core.jit import njit
 from lunarnav.terrain.farfield import FAR_SPACING, R_NEAR, FarRays, combine, moved, near_ranges, near_rays
 from lunarnav.terrain.grid import lat_lon
-from lunarnav.terrain.horizon import N_AZIMUTH, HorizonMask
+from lunarnav.terrain.horizon import N_AZIMUTH, HorizonMask, azimuth_bins
 from lunarnav.terrain.visibility import DISCS, angles, apparent_radius, blocked_by_terrain
 
 __all__ = [
@@ -486,13 +486,7 @@ class MaskPoint:
 
     def at(self, azimuth, rng=None):
         """:meth:`lunarnav.terrain.horizon.HorizonMask.at`, the same arithmetic, on the columns it reads."""
-        az = np.asarray(azimuth, float)
-        n = len(self.azimuth)
-        step = 2.0 * math.pi / n
-        f = np.mod(az - self.azimuth[0], 2.0 * math.pi) / step
-        i0 = np.floor(f).astype(np.int64) % n
-        i1 = (i0 + 1) % n
-        w = f - np.floor(f)
+        i0, i1, w = azimuth_bins(azimuth, self.azimuth[0], len(self.azimuth))
         cols = np.concatenate([np.ravel(i0), np.ravel(i1)])
         if rng is None:
             self._cols.ensure(self._j, cols)
@@ -637,10 +631,7 @@ def _below_horizon(tm, azimuth, elevation, disc, radius):
         raise ValueError(f"terrain.disc: must be one of {', '.join(DISCS)}, got {disc!r}")
     a0 = tm.masks[0].azimuth[0]
     n = tm.columns.n_az
-    f = np.mod(azimuth - a0, 2.0 * math.pi) / (2.0 * math.pi / n)
-    i0 = np.floor(f).astype(np.int64) % n
-    i1 = (i0 + 1) % n
-    w = f - np.floor(f)
+    i0, i1, w = azimuth_bins(azimuth, a0, n)
     top = np.asarray(elevation, float) + (np.asarray(radius, float) if disc == "limb" else 0.0)
     # the near fields first: below their skyline a source is below the whole mask's (never
     # lower, and (1 - w) a + w b rounds monotonically in a and b), the same flag bit for bit

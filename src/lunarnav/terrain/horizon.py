@@ -107,13 +107,7 @@ class HorizonMask:
         strictly closer than ``rng`` (the terrain in front of a surface target); -pi/2 when
         there is none.
         """
-        az = np.asarray(azimuth, float)
-        n = len(self.azimuth)
-        step = 2.0 * math.pi / n
-        f = np.mod(az - self.azimuth[0], 2.0 * math.pi) / step
-        i0 = np.floor(f).astype(np.int64) % n
-        i1 = (i0 + 1) % n
-        w = f - np.floor(f)
+        i0, i1, w = azimuth_bins(azimuth, self.azimuth[0], len(self.azimuth))
         if rng is None:
             m = self.horizon
             return (1.0 - w) * m[i0] + w * m[i1]
@@ -122,6 +116,21 @@ class HorizonMask:
         e0 = np.fmax(self.elevation[i0, np.minimum(kk, np.maximum(self.reach[i0] - 1, 0))], -math.pi / 2)
         e1 = np.fmax(self.elevation[i1, np.minimum(kk, np.maximum(self.reach[i1] - 1, 0))], -math.pi / 2)
         return np.where(k >= 0, (1.0 - w) * e0 + w * e1, -math.pi / 2)
+
+
+def azimuth_bins(azimuth, a0, n):
+    """The two of ``n`` periodic azimuth bins (centres ``a0 + i 2 pi / n``) around each azimuth.
+
+    Returns ``(i0, i1, w)``: the bin at or below (int64), the next one (periodic) and the
+    weight of ``i1`` in the linear interpolation between their centres. The one home of the
+    masks' azimuth interpolation (:meth:`HorizonMask.at`, the track masks of
+    :mod:`lunarnav.sky.terrain_masks`).
+    """
+    f = np.mod(np.asarray(azimuth, float) - a0, 2.0 * math.pi) / (2.0 * math.pi / n)
+    i0 = np.floor(f).astype(np.int64) % n
+    i1 = (i0 + 1) % n
+    w = f - np.floor(f)
+    return i0, i1, w
 
 
 def horizon_mask(
