@@ -41,12 +41,14 @@ _ZARU = TYPE_CODES["zaru"]
 #: ``S`` (m,) its innovation variance (the gate's, :mod:`lunarnav.aiding.filter.gate`), and the
 #: output ``res`` (m,) [m or m/s]: the sequential residual of every row (0 for unusable or
 #: rejected rows); the epoch's correction is ``sum_rows gains[row] * res[row]`` (what the
-#: smoother needs). ``no_h`` of size 0: the kernels skip the Jacobian.
-Shared = namedtuple("Shared", "gains S res no_h")
+#: smoother needs).
+Shared = namedtuple("Shared", "gains S res")
 
 
 @njit(cache=True, inline="always")
-def shared_row(mi, k, kc, thr, g, z, dth, rows, sensor, dyn, recover, rbook, r, v, C, pr, pC, est, x, shared):
+def shared_row(
+    mi, k, kc, thr, g, z, dth, rows, sensor, dyn, recover, rbook, r, v, C, pr, pC, est, x, no_h, shared
+):  # fmt: skip
     """The linearised filter's update on row ``mi`` of sample ``k`` (``kc`` the clone's sample,
     ``thr`` the row's gate threshold and ``g`` its group,
     :func:`lunarnav.aiding.montecarlo._closed_loop.row_admission`): its innovation at the
@@ -57,7 +59,7 @@ def shared_row(mi, k, kc, thr, g, z, dth, rows, sensor, dyn, recover, rbook, r, 
 
     A ZARU row's innovation is measured minus predicted
     (:func:`lunarnav.aiding.montecarlo._closed_loop.zaru_innovation`), the sign of its row."""
-    gains, S, res, no_h = shared.gains, shared.S, shared.res, shared.no_h
+    gains, S, res = shared.gains, shared.S, shared.res
     ty, idx, val, h_nav = rows.mtype[mi], rows.idx[mi], rows.val[mi], rows.h_nav[mi]
     if ty == _ZARU:
         # measured minus predicted: the compensated gyro output less the Moon's rate

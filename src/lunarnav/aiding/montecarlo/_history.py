@@ -32,6 +32,13 @@ updates with their observation kernels. Inlined, the row made the extended loop'
 ``--hours 0.1 --histories 2 --threads 1``, fresh cache, CPU seconds); compiled on its own, with
 the loop's flags, it is typed and lowered once and the extended filter's products stay
 bit-identical (nothing is computed across the call: the row reads and writes the loop's arrays).
+The linearised filter's empty Jacobian ``no_h`` (size 0: the observation kernels compute the
+value only) is allocated in the loop, not passed in: from its allocation the compiler knows its
+size, drops the kernels' Jacobian branches and compiles the prediction exactly as the linearised
+filter's own loop did before the two loops were one; passed in from Python (a field of
+``Shared``), the branches stay and ``fastmath`` arranged the prediction's sums differently, so
+121 of the suite's 2,205 linearised histories moved by up to 2.3e-10 m (found by recording every
+history of the Monte Carlo tests before and after the merge and comparing them bit for bit).
 The linearised filter's row is small and stays inlined
 (:mod:`lunarnav.aiding.montecarlo._gain_filter`). The row's sample ``kc`` and index ``mi`` start
 as ``np.int64(0)``: from a literal ``0`` numba typed the call while the loop's phi was still
@@ -93,7 +100,7 @@ def _closed_loop_history(extended):
             processed).
         own
             The filter's own inputs and outputs (module docstring): the extended filter's
-            ``Extended(P0, out_P)``, the linearised filter's ``Shared(gains, S, res, no_h)``.
+            ``Extended(P0, out_P)``, the linearised filter's ``Shared(gains, S, res)``.
         """
         dec = truth.dec
         m_step, m_ok = rows.step, rows.usable
@@ -106,6 +113,7 @@ def _closed_loop_history(extended):
         else:
             P = np.empty((0, 0))  # no covariance per history: resets redraw the estimates only
             d = own.gains.shape[1]
+            no_h = np.empty(0)  # the kernels skip the Jacobian (allocated here: module docstring)
         pr = r0.copy()  # the visual odometry's cloned pose (position, C_ib) and its sample
         pC = C0.copy()
         # the row's sample and index typed int64 from the start: from a literal 0 numba would
@@ -153,7 +161,7 @@ def _closed_loop_history(extended):
                     else:
                         status[mi] = _lin.shared_row(
                             mi, k, kc, thr, g, z, dth, rows, sensor, dyn, recover, rbook, r, v, C, pr, pC,
-                            est, x, own,
+                            est, x, no_h, own,
                         )  # fmt: skip
                     mi += 1
                 gx, gy, gz = _loop.end_epoch(x, r, v, C, est, fb_sign, const, c0, pr, pC)

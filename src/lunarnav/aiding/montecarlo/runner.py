@@ -624,7 +624,7 @@ def _run_history(
     if shared is None:
         history, own = _history.extended_history, _extended_filter.Extended(run.P0, out_P)
     else:
-        history, own = _history.shared_history, _gain_filter.Shared(shared[0], shared[1], res, np.empty(0))
+        history, own = _history.shared_history, _gain_filter.Shared(shared[0], shared[1], res)
     dth, dvm, z, r0, v0, C0 = (np.ascontiguousarray(a, dtype=float) for a in (dth, dvm, z, r0, v0, C0))
     history(
         dth, dvm, run.truth, rows, z, run.sensor, run.book, run.dyn, run.const, r0, v0, C0, out_r, out_v,
