@@ -161,8 +161,8 @@ scenarios:
     epoch: "2026-01-28T10:00:00Z"
     sky: true
   # The draped traverse, its first hour with the vertical channel free: the scenario of the
-  # DEM-height aiding case (traverse-dem below; the aided filter still holds a surface-held
-  # channel to a sphere, the DEM heights hold the vertical there).
+  # DEM-height aiding case (traverse-dem below; the DEM heights hold the vertical there. In
+  # surface mode every engine, the aided filter included, holds it to the ground under the truth).
   traverse-connecting-ridge:
     tracks: [traverse-connecting-ridge]
     duration_h: 1

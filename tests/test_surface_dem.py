@@ -152,8 +152,8 @@ def test_lincov_ground_projection_is_the_linearised_hold(traverse_1h):
     # central differences of the mechanization's hold (the numpy engine's) at the truth against
     # LinCov's T_k, at samples where the ground is sloped and the rover moves
     tr = traverse_1h
-    T = lincov.surface_projection(tr, ground=True)
-    A = lincov.step_matrices(tr, "surface", ground=True)[0]
+    T = lincov.surface_projection(tr)
+    A = lincov.step_matrices(tr, "surface")[0]
     n = tracks.ground_normal(tr)
     for k in (600, 1800, 3000):
         p, v, nk = tr.r_i[k + 1], tr.v_i[k + 1], n[k + 1]
@@ -169,17 +169,20 @@ def test_lincov_ground_projection_is_the_linearised_hold(traverse_1h):
                 cols.append(np.concatenate([r[0] - p, vv[0] - v]))
             J[:, j] = (cols[0] - cols[1]) / (2.0 * h)
         np.testing.assert_allclose(J, T[k, 0:6, 0:6], rtol=0, atol=2e-7)
-        assert np.abs(T[k, 0:3, 0:3] - lincov.surface_projection(tr)[k, 0:3, 0:3]).max() > 1e-2
+        u = p / np.linalg.norm(p)  # not the sphere's dr <- (I - u u^T) dr
+        assert np.abs(T[k, 0:3, 0:3] - (np.eye(3) - np.outer(u, u))).max() > 1e-2
         # the one-step transition holds as the covariance analysis does
         F = lincov.discrete_transition(tr, k, "surface")
         np.testing.assert_allclose(F[:9, :9], A[k], rtol=1e-12, atol=1e-15)
 
 
-def test_the_smooth_sphere_ignores_ground():
+def test_the_smooth_sphere_has_no_ground():
+    # no relief, no ground normal: the surface map is the sphere's, P = I - u u^T on dr
     tr = tracks.make_track(tracks.preset("circle", duration=600.0), tracks.time_grid(600.0, 1.0))
     assert tracks.ground_normal(tr) is None
-    for a, b in zip(lincov.step_matrices(tr, "surface"), lincov.step_matrices(tr, "surface", ground=True)):
-        assert np.array_equal(a, b)
+    u = tr.r_i[1:] / np.linalg.norm(tr.r_i[1:], axis=-1)[:, None]
+    T = lincov.surface_projection(tr)
+    np.testing.assert_array_equal(T[:, 0:3, 0:3], np.eye(3) - u[:, :, None] * u[:, None, :])
 
 
 @pytest.mark.slow

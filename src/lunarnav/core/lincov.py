@@ -81,7 +81,10 @@ radially; ``P Pi = P``). The velocity loses its component along ``m = r/|r| - G`
     dv_rel <- (I - n n^T) dv_rel - (n.u) n (v_rel^T P dr) / rho
     dv     <- (I - n n^T) dv + (n n^T [w x] Pi - (n.u) n v_rel^T P / rho) dr
 
-which is the sphere's map above when ``n = u`` (:func:`surface_projection` with ``ground``).
+which is the sphere's map above when ``n = u`` (:func:`surface_projection` on a draped
+track). It is the one surface map of every engine: the aided filter, its smoother and its
+closed-loop Monte Carlo (:mod:`lunarnav.aiding`) propagate with these step matrices and hold a
+draped track to the same ground.
 Free mode keeps the unstable vertical channel: ``dh`` grows like
 ``cosh(sqrt(2g/R) t)``, time constant ``1/OMEGA_VERTICAL = sqrt(R/2g)`` = 731 s (about
 12 min), so it is meaningful for short runs only.
@@ -306,7 +309,7 @@ def _sensor_sensitivity(dtheta, dv, dt):
     return H
 
 
-def step_matrices(track, vertical="surface", ground=False):
+def step_matrices(track, vertical="surface"):
     """Per-step linear maps of the error state along a track.
 
     ``n_{k+1} = A[k] n_k + B[k] [e_g; e_a]_k`` for the navigation error
@@ -319,11 +322,10 @@ def step_matrices(track, vertical="surface", ground=False):
     track : lunarnav.core.tracks.Track
         ``n_time`` samples, ``n_steps = n_time - 1`` intervals.
     vertical : {"surface", "free"}
-    ground : bool
-        On a draped track, the surface mode's hold to the ground under the truth, as the
-        IMU-only Monte Carlo (:mod:`lunarnav.core.strapdown`) and this module's covariance
-        analyses hold it; False (default): the sphere, as the aided filter and its closed-loop
-        Monte Carlo (:mod:`lunarnav.aiding`) still hold it. Ignored on the smooth sphere.
+        ``"surface"`` on a draped track holds to the ground under the truth
+        (:func:`surface_projection`), as every engine does: the IMU-only Monte Carlo
+        (:mod:`lunarnav.core.strapdown`), this module's covariance analyses, the aided filter and
+        its closed-loop Monte Carlo (:mod:`lunarnav.aiding`); on the smooth sphere, the sphere.
 
     Returns
     -------
@@ -363,19 +365,19 @@ def step_matrices(track, vertical="surface", ground=False):
     H = _sensor_sensitivity(dth, dvb, dt)
     if vertical == "free":
         return Phi, Bm, H
-    T = surface_projection(track, ground)
+    T = surface_projection(track)
     return T @ Phi, T @ Bm, H
 
 
-def surface_projection(track, ground=False):
+def surface_projection(track):
     """Linearised surface constraint ``T_k`` (n_steps, 9, 9) applied after step k -> k+1.
 
     ``dr <- P dr``; ``dv <- P dv + (u u^T [w x] P - u v_rel^T P / rho) dr``; ``psi``
     unchanged; ``u``, ``rho``, ``v_rel`` of the truth at sample k+1 (module docstring).
-    With ``ground`` on a draped track, the ground's: ``dr <- Pi dr``,
-    ``dv <- (I - n n^T) dv + (n n^T [w x] Pi - (n.u) n v_rel^T P / rho) dr``.
+    On a draped track (:func:`lunarnav.core.tracks.ground_normal` not None), the ground's:
+    ``dr <- Pi dr``, ``dv <- (I - n n^T) dv + (n n^T [w x] Pi - (n.u) n v_rel^T P / rho) dr``.
     """
-    normal = ground_normal(track) if ground else None
+    normal = ground_normal(track)
     if normal is not None:
         return _ground_projection(track, normal[1:])
     r = track.r_i[1:]
@@ -424,7 +426,7 @@ def discrete_transition(track, k, vertical="free"):
     F : array (30, 30)
         ``[[A_k, B_k H_k], [0, I]]``.
     """
-    A, B, H = step_matrices(_Slice(track, k), vertical, ground=True)  # as the Monte Carlo
+    A, B, H = step_matrices(_Slice(track, k), vertical)
     F = np.eye(_N_NAV + _N_PAR)
     F[:9, :9] = A[0]
     F[:9, 9:] = B[0] @ H[0]
@@ -622,7 +624,7 @@ def _run(track, spec, vertical, decimate_s):
     dec = _decimation(track, decimate_s)
     n_time = track.t.size
     dt = float(track.dt)
-    A, B, H = step_matrices(track, vertical, ground=True)  # a draped track: as the Monte Carlo
+    A, B, H = step_matrices(track, vertical)
     A = np.ascontiguousarray(A)
     B = np.ascontiguousarray(B)
     Cni = np.ascontiguousarray(C_ni_along(track))

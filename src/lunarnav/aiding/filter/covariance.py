@@ -7,7 +7,8 @@ a one-way (relay) source is used, a range bias per source with a nonzero
 ``bias_sigma`` (:class:`lunarnav.aiding.models.measurements.LinkModel`), ...).
 
 Propagation uses lincov's per-step matrices (``A_k``, ``B_k``, ``H_k`` of
-:func:`lunarnav.core.lincov.step_matrices`, surface projection included) in the partitioned
+:func:`lunarnav.core.lincov.step_matrices`, surface projection included: on a draped track the
+hold to the ground under the truth, docs/physics.md#surface-mode-terrain) in the partitioned
 form ``F = [[A_k, G_k], [0, Phi_s]]`` with ``G_k = B_k [H_k, E_gm]`` and ``Phi_s`` the
 transition of the slow states (1 for constants and biases, ``exp(-dt/tau)`` for
 Gauss-Markov, ``[[1, dt], [0, 1]]`` for the clock); process noise ``B_k diag(q_in) B_k^T``
@@ -15,7 +16,8 @@ Gauss-Markov, ``[[1, dt], [0, 1]]`` for the clock); process noise ``B_k diag(q_i
 (:func:`lunarnav.aiding.models.measurements.clock_process_noise`); compiled steps in
 :mod:`lunarnav.aiding.filter._kalman`. With no measurement this is *the same linear recursion*
 as :func:`lunarnav.core.lincov.covariance` (only the bookkeeping differs), so the covariance
-equals the IMU-only LinCov to rounding (tested).
+equals the IMU-only LinCov to rounding, on the smooth sphere and on draped tracks alike
+(``tests/test_aiding.py``, ``tests/test_aided_ground.py``).
 
 Updates: at each measurement epoch every scalar measurement of the
 :class:`lunarnav.aiding.filter.schedule.Schedule` is processed in turn (measurements are

@@ -7,10 +7,13 @@ from; what they do to the navigation state is the same and lives here once:
 
 * :func:`feed_back` -- apply an epoch's error estimate ``x`` (``r -= dr^``, ``v -= dv^``,
   ``C <- exp([psi^ x]) C``, sensor and augmented estimates ``p^ += fb_sign dp^``), hold a
-  surface rover on the sphere;
+  surface rover on the sphere (on a draped track the hold is the step's, below);
 * :func:`imu_step` -- compensate one IMU step's increments with the current sensor
   estimates (biases, scale factors and non-orthogonalities, Gauss-Markov biases) and
-  mechanise it with the strapdown engine's step (:func:`lunarnav.core._mechanization.advance`);
+  mechanise it with the strapdown engine's step (:func:`lunarnav.core._mechanization.advance`),
+  surface-held as the IMU-only kernel holds it (:mod:`lunarnav.core._strapdown_kernel`): on the
+  sphere, or on a draped track to the ground under the truth
+  (:func:`lunarnav.core._mechanization.ground`, the Monte Carlo's ``Constants.ground``);
 * :func:`propagate_estimates` -- the slow states' estimates over one step (Gauss-Markov
   decay, integrating pairs such as the clock's bias and drift);
 * :func:`navigation_error_out`, :func:`attitude_error_out` -- the position, velocity and attitude
@@ -94,10 +97,18 @@ def feed_back(x, r, v, C, est, fb_sign, surface, radius, omega, gm):
 
 
 @njit(cache=True, inline="always")
-def imu_step(dth_k, dvm_k, est, Mg, Ma, gm_off, eg, ea, r, v, C, gx, gy, gz, dt, gm, omega, radius, surface):
-    """One IMU step: the increments ``dth_k, dvm_k`` (3,) [rad, m/s] less the estimated sensor
-    errors (work arrays ``eg, ea`` (3,)), mechanised; ``r, v, C`` in place; returns the
-    gravity ``gx, gy, gz`` at the new position."""
+def imu_step(
+    dth_k, dvm_k, est, Mg, Ma, gm_off, eg, ea, r, v, C, gx, gy, gz, dt, gm, omega, radius, surface, ground, k
+):  # fmt: skip
+    """One IMU step ``k -> k+1``: the increments ``dth_k, dvm_k`` (3,) [rad, m/s] less the
+    estimated sensor errors (work arrays ``eg, ea`` (3,)), mechanised; ``r, v, C`` in place;
+    returns the gravity ``gx, gy, gz`` at the new position.
+
+    ``surface``: held on the sphere of ``radius`` or, where ``ground`` (n_time, 6) has rows (a
+    draped track: the true position and the ground's unit normal at each sample), to the ground
+    under the truth at ``k + 1`` -- the step free, then :func:`lunarnav.core._mechanization.ground`
+    and the gravity there, the IMU-only kernel's lines (:mod:`lunarnav.core._strapdown_kernel`).
+    ``ground`` (0, 6): the sphere's arithmetic as before, operation for operation."""
     for a in range(3):
         eg[a] = est[9 + a] * dt
         ea[a] = est[18 + a] * dt
@@ -125,8 +136,14 @@ def imu_step(dth_k, dvm_k, est, Mg, Ma, gm_off, eg, ea, r, v, C, gx, gy, gz, dt,
         r[0], r[1], r[2], v[0], v[1], v[2], gx, gy, gz,
         dth_k[0] - eg[0], dth_k[1] - eg[1], dth_k[2] - eg[2],
         dvm_k[0] - ea[0], dvm_k[1] - ea[1], dvm_k[2] - ea[2],
-        dt, gm, omega, radius, surface,
+        dt, gm, omega, radius, surface and ground.shape[0] == 0,
     )  # fmt: skip
+    if surface and ground.shape[0] > 0:  # draped: held to the ground under the truth, gravity there
+        g = ground[k + 1]
+        r[0], r[1], r[2], v[0], v[1], v[2] = _mech.ground(
+            r[0], r[1], r[2], v[0], v[1], v[2], g[0], g[1], g[2], g[3], g[4], g[5], omega
+        )
+        gx, gy, gz = _mech.gravity(r[0], r[1], r[2], gm)
     return gx, gy, gz
 
 
@@ -381,8 +398,17 @@ def take_clone(k, clone_steps, qi, r, C, pr, pC):
 def end_epoch(x, r, v, C, est, fb_sign, const, c0, pr, pC):
     """The epoch's feedback (:func:`feed_back`; ``const`` the Monte Carlo's ``Constants``) and,
     with visual odometry (``c0 >= 0`` its first clone state), the cloned pose's
-    (:func:`feed_back_clone`); returns the gravity at the corrected position."""
-    gx, gy, gz = feed_back(x, r, v, C, est, fb_sign, const.surface, const.radius, const.omega, const.gm)
+    (:func:`feed_back_clone`); returns the gravity at the corrected position.
+
+    The sphere's surface hold follows the feedback; a draped track's (``const.ground`` has rows)
+    is left to the next step (:func:`imu_step`), as the covariance analysis models it: its
+    update has no projection. After a step the correction lies in the hold's tangent plane to
+    first order (the propagated covariance's position block does, :mod:`lunarnav.core.lincov`),
+    so a re-hold would only remove second-order terms; before the first step the prior is
+    horizontal on the sphere, and a re-hold would move it onto the ground at first order where
+    LinCov and the IMU-only Monte Carlo leave it to the first step's hold."""
+    held = const.surface and const.ground.shape[0] == 0
+    gx, gy, gz = feed_back(x, r, v, C, est, fb_sign, held, const.radius, const.omega, const.gm)
     if c0 >= 0:
         feed_back_clone(x, c0, pr, pC)
     return gx, gy, gz
@@ -413,7 +439,7 @@ def end_sample(
     qi = take_clone(k, clone_steps, qi, r, C, pr, pC)
     gx, gy, gz = imu_step(
         dth_k, dvm_k, est, sensor.Mg, sensor.Ma, sensor.gm_off, eg, ea, r, v, C, gx, gy, gz, dyn.dt,
-        const.gm, const.omega, const.radius, const.surface,
+        const.gm, const.omega, const.radius, const.surface, const.ground, k,
     )  # fmt: skip
     propagate_estimates(est, dyn.phi, dyn.couplings, dyn.dt)
     return qi, kc, gx, gy, gz

@@ -148,6 +148,7 @@ from lunarnav.core.frames import rotvec_to_dcm
 from lunarnav.core.jit import njit
 from lunarnav.core.navigation_errors import C_ni_along
 from lunarnav.core.strapdown import initial_attitude
+from lunarnav.core.tracks import ground_normal
 
 __all__ = [
     "ENTRY_MODES",
@@ -191,7 +192,12 @@ GAIN_MODES = ("own", "covariance")
 #:   (:data:`lunarnav.aiding.filter._kalman.Resets`), ``clone_steps`` (n_b,) int64 the baseline
 #:   starts where the pose is cloned, ``clone0`` the first of the six clone states (``-1``: no
 #:   visual odometry);
-#: * ``Constants``: ``gm`` [m^3/s^2], ``omega`` [rad/s], ``radius`` [m], ``surface`` (bool),
+#: * ``Constants``: ``gm`` [m^3/s^2], ``omega`` [rad/s], ``radius`` [m] (the sphere hold's),
+#:   ``surface`` (bool), ``ground`` (n_time, 6): on a surface-held draped track the true position
+#:   [m] and the ground's unit normal (:func:`lunarnav.core.tracks.ground_normal`) at each
+#:   sample, the ground the mechanization is held to as in the IMU-only Monte Carlo
+#:   (:mod:`lunarnav.core.strapdown`, vertical channel); (0, 6) on the smooth sphere or in free
+#:   mode,
 #:   ``iterations`` (int: relinearisations of the extended filter's state-dependent rows,
 #:   :data:`ITERATIONS`), ``nominal`` (bool: their augmented entries at the reference trajectory,
 #:   :data:`ENTRY_MODES`), ``second_order`` (bool: the range rows' second-order update,
@@ -199,7 +205,7 @@ GAIN_MODES = ("own", "covariance")
 Truth = namedtuple("Truth", "r_true v_true Cni dec C_ib")
 Sensor = namedtuple("Sensor", "Mg Ma gm_off")
 Bookkeeping = namedtuple("Bookkeeping", "fb_sign resets clone_steps clone0")
-Constants = namedtuple("Constants", "gm omega radius surface iterations nominal second_order")
+Constants = namedtuple("Constants", "gm omega radius surface ground iterations nominal second_order")
 #: Where the extended filter evaluates the augmented entries of its state-dependent rows (the
 #: odometer's scale-factor entry ``v_bx``): ``nominal``, the schedule's value on the reference
 #: trajectory (the drive's nominal speed), or ``navigated``, at the (iterated) navigated
@@ -481,6 +487,7 @@ def _prepare(
             OMEGA_MOON,
             float(np.linalg.norm(track.r_i[0])),
             vertical == "surface",
+            _hold_ground(track, vertical),
             _iterations(iterations),
             entries == "nominal",
             range_update == "second-order",
@@ -498,6 +505,15 @@ def _prepare(
         _recovery_groups(sched, [s.name for s in sources]),
         _gate.recover_after(recover_after),
     )
+
+
+def _hold_ground(track, vertical):
+    """``Constants.ground``: (n_time, 6) the true position and the ground's unit normal where a
+    surface-held track is draped, (0, 6) where the hold is the sphere's (or there is none)."""
+    normal = ground_normal(track) if vertical == "surface" else None
+    if normal is None:
+        return np.zeros((0, 6))
+    return np.ascontiguousarray(np.concatenate([track.r_i, normal], axis=1))
 
 
 def _observables(run, clock, master_seed, history, rover=None, dth=None):
