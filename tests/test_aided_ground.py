@@ -27,6 +27,7 @@ import pytest
 from plane_terrain import Plane
 
 from lunarnav.aiding.filter import covariance
+from lunarnav.aiding.models import rover as R
 from lunarnav.aiding.montecarlo import runner as mc_
 from lunarnav.core import imu, lincov, strapdown, tracks
 from lunarnav.core.constants import DEG
@@ -110,3 +111,32 @@ def test_no_measurements_monte_carlo_is_the_imu_only_monte_carlo(plane_track, tr
         small = phi * np.sinc(th / np.pi)  # sin(th) / th, 1 at th = 0
         np.testing.assert_allclose(mc.attitude_error, small, rtol=0, atol=1e-11 * np.abs(phi).max())
         assert np.abs(mc.attitude_error - phi).max() > 1e-11  # the two definitions do differ
+
+
+@pytest.mark.parametrize("gains", mc_.GAIN_MODES)
+def test_the_closed_loop_stays_on_the_plane_with_measurements(plane_track, gains):
+    # the wheels and the non-holonomic constraint from a 30-m prior: the closed loop's navigated
+    # point stays on the hold surface, its up error the plane's slope times its horizontal error
+    # less the sphere's drop (docs/physics.md#surface-mode-terrain), at epochs too: the feedback
+    # is not re-held, its correction lies in the ground's tangent plane at the truth, so it
+    # leaves the surface by |correction| |error| / R only (1e-4 m at tens of metres). Held to the
+    # start's sphere (before issue 27) the up error was the plane's relief about the start
+    tr, plane = plane_track
+    sens = R.RoverSensors(sensors=("odometry", "nhc"))
+    kw = dict(rover=sens, initial_position_sigma=30.0)
+    cov = covariance.covariance(tr, PAPER, (), decimate_s=60.0, store_gains=True, **kw)
+    mc = mc_.montecarlo(cov, tr, PAPER, (), 11, [0, 1], gains=gains, n_threads=1, rover=sens)
+    k = np.searchsorted(tr.t, cov.t_cov)
+    u = tr.r_i[k] / np.linalg.norm(tr.r_i[k], axis=-1)[:, None]
+    grad_i = plane.s * (plane.g0[None, :] - (u @ plane.g0)[:, None] * u)
+    G = np.einsum("nij,nj->ni", cov.C_ni, grad_i)[:, :2]
+    e = mc.position_error
+    horizontal = e[..., :2]
+    assert np.abs(horizontal).max() > 10.0 and np.ptp(tr.h) > 100.0
+    rho = np.linalg.norm(tr.r_i[k], axis=-1)
+    predicted = np.einsum("hni,ni->hn", horizontal, G) - np.sum(horizontal**2, axis=-1) / (2.0 * rho)
+    # from the first step on (the prior is horizontal on the sphere at the start, where its up
+    # error is zero: LinCov's P0); 1e-3 relative: the gradient is per metre on R_MOON, the track
+    # up to 1.6 km above it; 1e-3 m: the feedback's second order (measured 2.6e-4 m)
+    assert np.abs(e[:, 0, 2]).max() < 1e-6
+    np.testing.assert_allclose(e[:, 1:, 2], predicted[:, 1:], rtol=1e-3, atol=1e-3)
