@@ -6,8 +6,10 @@ relief or the smooth sphere); the filter's DEM near the true position is the tan
 there, so the row is ``N . dr`` with ``N = n / (n . u)`` (:func:`dem_normal`), in east, north,
 up ``(-g_E, -g_N, +1)`` for the gradient ``g`` (``dr = r_nav - r``: a navigated position above
 the ground reads high). It constrains the vertical and, through the gradient, the horizontal
-along the gradient only: with the vertical held, ``sigma = sigma_h / tan(slope)`` along it and
-nothing across it; on a flat floor the vertical only (the surface-held case). The DEM's own
+along the gradient only: with the height known (the surface mode's prior at the start),
+``sigma = sigma_h / tan(slope)`` along it and nothing across it; on a flat floor the vertical only
+(the surface-held case). After the first step a surface-held draped track is held to the ground
+(docs/physics.md#surface-mode-terrain), ``N . dr = 0``: the row then adds nothing. The DEM's own
 error is the noise, ``sigma_h^2 = dem_sigma^2 + (tan(slope) dem_cell)^2 / 12``: the product's
 stated vertical accuracy and the height change over a uniform position error within one cell
 (U: a modelling choice). ``dem_sigma`` 10 m (U: the LOLA radial accuracy issue 27 quotes, Smith
