@@ -19,7 +19,11 @@ The masks are computed azimuth column by column, only where :func:`blocked` read
 azimuth; the near rays of those bins, the anchor's far rays whose re-projected points can
 bracket them (:func:`parallax_window`, :func:`far_window`, :func:`far_missing`), and first
 the near fields alone, whose skyline bounds the whole mask's from below (a source below it
-is hidden whatever lies farther). Each kept value is the whole mask's bit for bit; a mask
+is hidden whatever lies farther), then a bound of the far field per bin
+(:meth:`_Columns.far_bounds`, :mod:`lunarnav.terrain.height_bound`: a source above it and the
+near skyline is seen whatever the far rays would find, so they are not computed; beacons
+beyond the near field likewise, and below the near horizon they are hidden).
+Each kept value is the whole mask's bit for bit; a mask
 keeps its horizon at the bins asked for and a beacon's profiles, not its 720 x 442 profile.
 
 Per source, :func:`blocked` says where the terrain hides it: the Earth, the Sun, DSN
@@ -46,6 +50,7 @@ from lunarnav.core.errors import ConfigError
 from lunarnav.core.jit import njit
 from lunarnav.terrain.farfield import FAR_SPACING, R_NEAR, FarRays, combine, moved, near_ranges, near_rays
 from lunarnav.terrain.grid import lat_lon
+from lunarnav.terrain.height_bound import height_blocks, ray_bounds
 from lunarnav.terrain.horizon import N_AZIMUTH, HorizonMask, azimuth_bins
 from lunarnav.terrain.visibility import DISCS, angles, apparent_radius, blocked_by_terrain
 
@@ -122,6 +127,8 @@ RELIEF_SPAN = 21e3
 RELIEF_LOW = 10e3
 #: Slack [rad] on the angles compared in the window (their roundings are ~1e-15).
 _SLACK = 1e-9
+#: Slack [rad] on the angle between two verticals (acos near 1: ~1e-12 of rounding).
+_TAU_SLACK = 1e-10
 
 
 def parallax_window(far, C, observer):
@@ -212,6 +219,22 @@ def _missing(g, shift, computed, seen_az, azimuth, slack):
     return need
 
 
+@njit(cache=True)
+def _window_max(g, width, values, azimuth):
+    """Per azimuth (m,): the largest of ``values`` (n,) over the rays whose g lies within ``width`` of it."""
+    out = np.full(azimuth.shape[0], -0.5 * math.pi)
+    for i in range(azimuth.shape[0]):
+        for r in range(g.shape[0]):
+            if abs(_signed(g[r] - azimuth[i])) <= width and values[r] > out[i]:
+                out[i] = values[r]
+    return out
+
+
+def _angle(u, v):
+    """The angle [rad] between two unit vectors."""
+    return math.acos(min(max(float(np.dot(u, v)), -1.0), 1.0))
+
+
 def far_window(g, shift, gap, azimuth):
     """The anchor rays (indices) to compute first for the near ``azimuth`` (m,): g within ``shift + 2 gap``.
 
@@ -278,6 +301,9 @@ class _Columns:
         self._ranges = [None] * len(sites)  # the near range samples (views of one grid)
         self._scratch = {}  # near rays of the current query {j: (bins, elevation, reach)}, then dropped
         self.sources = option.stack.describe()
+        self.far_bound = np.full((len(sites), n_az), np.nan)  # far_bounds (NaN: not asked yet)
+        self._rays = [None] * len(anchors)  # per anchor: its rays' height_bound.ray_bounds
+        self._blocks = None
 
     def _near(self, j, cols):
         lat, lon, C = self.sites[j][:3]
@@ -404,6 +430,67 @@ class _Columns:
                     self.near_profiles[j][int(c)] = (row, int(r))
                     if full:
                         self.profiles[j][int(c)] = (row, int(r))
+
+    def far_bounds(self, asked):
+        """Upper bounds [rad] of the far fields' contribution to the horizons at the bins ``asked``
+        {j: bin indices}; ``far_bound[j, i]`` (NaN where not asked yet).
+
+        :func:`lunarnav.terrain._horizon_kernel.merge_far` raises the near horizon at azimuth a
+        only by ``(1 - w)(e_0 + s_0) + w (e_1 + s_1)``: ``e + s`` a far sample of a band plus
+        the band's shift is at most the band's highest point's elevation seen from the mask's
+        observer (:func:`lunarnav.terrain.farfield.moved`; ``e`` at most the band's maximum),
+        and the two rays are those whose moved azimuths bracket a. Every ray's points are seen
+        within ``shift`` of its g (:func:`parallax_window`) and a ray's g lies in every arc of
+        length ``gap``, so a moved azimuth lies in ``[a - 2 shift - gap, a]`` and the two rays'
+        g within ``3 shift + gap`` of a: the bound is the largest of their
+        :func:`lunarnav.terrain.height_bound.ray_bounds`. A mask with no anchor
+        (``r_near=None``) has no far field: -inf.
+        """
+        for j, cols in asked.items():
+            cols = cols[np.isnan(self.far_bound[j, cols])]
+            if not len(cols):
+                continue
+            a = self.sites[j][3]
+            if a < 0:
+                self.far_bound[j, cols] = -math.inf
+                continue
+            _, g, shift, gap = self._geometry(j)
+            width = 3.0 * shift + gap + _SLACK
+            rays = self._ray_bound(a)
+            if not math.isfinite(width) or width >= math.pi:
+                self.far_bound[j, cols] = float(np.max(rays))
+            else:
+                self.far_bound[j, cols] = _window_max(g, width, rays, self.azimuth[cols])
+        return self.far_bound
+
+    def _ray_bound(self, a):
+        """:func:`lunarnav.terrain.height_bound.ray_bounds` of anchor a for all its masks (kept)."""
+        if self._rays[a] is None:
+            far = self.anchors[a]
+            js = [j for j, s in enumerate(self.sites) if s[3] == a]
+            H0 = min(R_MOON + self.heights[j] + self.option.height for j in js)
+            tau = max(_angle(self.sites[j][2][:, 2], far.C_mn[:, 2]) for j in js) + _TAU_SLACK
+            self._rays[a] = ray_bounds(
+                self._height_blocks(),
+                far.C_mn,
+                self.n_az,
+                far.range[0] / R_MOON,
+                far.range[-1] / R_MOON,
+                H0,
+                tau,
+            )
+        return self._rays[a]
+
+    def _height_blocks(self):
+        """The stack's :class:`~lunarnav.terrain.height_bound.HeightBlocks` the anchors' rays can reach."""
+        if self._blocks is None:
+            ups = np.stack([s[2][:, 2] / np.linalg.norm(s[2][:, 2]) for s in self.sites])
+            c = ups.sum(axis=0)
+            c /= np.linalg.norm(c)
+            spread = max(_angle(u, c) for u in ups)
+            reach = 2.0 * spread + max(f.range[-1] for f in self.anchors) / R_MOON + 0.01
+            self._blocks = height_blocks(self.option.stack, c, reach)
+        return self._blocks
 
     def _bins(self, cols):
         """The distinct bins of ``cols``, sorted (a mark per bin: samples read the same bins often)."""
@@ -603,13 +690,43 @@ def blocked(tm: TrackMasks, option: TerrainOption, kind, r_src_m, ground_distanc
         radius = apparent_radius(_RADII[kind], np.linalg.norm(d, axis=-1)) if kind in _RADII else 0.0
         return _below_horizon(tm, az, el - margin, disc, radius)
     out = np.zeros(len(tm.index), dtype=bool)
+    cols = tm.columns
     for j, sel in tm.slices():  # a surface source: against each mask's terrain in front of it
         m = tm.masks[j]
         d = r_src_m[sel] - m.C_mn[:, 2] * m.observer_radius
         az, el = angles(m, d)
         radius = apparent_radius(_RADII[kind], np.linalg.norm(d, axis=-1)) if kind in _RADII else 0.0
+        radius = np.broadcast_to(np.asarray(radius, float), az.shape)
         dist = np.asarray(ground_distance, float)[sel]
-        out[sel] = blocked_by_terrain(m, az, el - margin, disc=disc, radius=radius, distance=dist)
+        # beyond the near field the profile is the running maximum from the near horizon on
+        # (merge_far): at least the near horizon, at most it and the far bound (far_bounds).
+        # Below the one (the same interpolation, rounding monotonically) the source is
+        # blocked, above the other not, the same flags as against the whole profile
+        top = el - margin + (radius if disc == "limb" else 0.0)
+        i0, i1, w = azimuth_bins(az, m.azimuth[0], len(m.azimuth))
+        k = np.searchsorted(m.range, dist, side="left") - 1
+        far = k >= cols.n_near(j)
+        known = np.zeros(len(az), dtype=bool)
+        if far.any():
+            bins = cols._bins(np.concatenate([i0[far], i1[far]]))
+            cols.ensure_near_many({j: bins})
+            h = cols.near_horizon
+            a0, a1, wf = i0[far], i1[far], w[far]
+            low = top[far] < (1.0 - wf) * h[j, a0] + wf * h[j, a1]
+            high = np.zeros(len(low), dtype=bool)
+            if not low.all():
+                U = cols.far_bounds({j: cols._bins(np.concatenate([a0[~low], a1[~low]]))})
+                hb0 = np.maximum(h[j, a0[~low]], U[j, a0[~low]])
+                hb1 = np.maximum(h[j, a1[~low]], U[j, a1[~low]])
+                high[~low] = top[far][~low] >= (1.0 - wf[~low]) * hb0 + wf[~low] * hb1
+            out[sel][far] = low
+            known[far] = low | high
+        cols._scratch.clear()
+        keep = ~known
+        if keep.any():
+            out[sel][keep] = blocked_by_terrain(
+                m, az[keep], el[keep] - margin, disc=disc, radius=radius[keep], distance=dist[keep]
+            )
     return out
 
 
@@ -639,8 +756,22 @@ def _below_horizon(tm, azimuth, elevation, disc, radius):
     cols.ensure_near_many({j: np.concatenate([i0[sel], i1[sel]]) for j, sel in tm.slices()})
     h = cols.near_horizon
     below = top < (1.0 - w) * h[tm.index, i0] + w * h[tm.index, i1]
-    # the rest against the whole masks, only the bins those samples read
+    # above the far terrain's bound and the near skyline a source is above the whole mask
+    # (merge_far's far values never exceed the band points' elevations seen from the mask's
+    # observer, :func:`far_bounds`; the same monotone rounding), not blocked: no far rays
     rest = ~below
+    U = cols.far_bounds(
+        {
+            j: cols._bins(np.concatenate([i0[sel][rest[sel]], i1[sel][rest[sel]]]))
+            for j, sel in tm.slices()
+            if rest[sel].any()
+        }
+    )
+    ir, a0, a1 = tm.index[rest], i0[rest], i1[rest]
+    hb0 = np.maximum(h[ir, a0], U[ir, a0])
+    hb1 = np.maximum(h[ir, a1], U[ir, a1])
+    rest[rest] = ~(top[rest] >= (1.0 - w[rest]) * hb0 + w[rest] * hb1)
+    # the rest against the whole masks, only the bins those samples read
     cols.ensure_many(
         {
             j: np.concatenate([i0[sel][rest[sel]], i1[sel][rest[sel]]])

@@ -16,6 +16,8 @@ module:
 * :mod:`~lunarnav.terrain.horizon` -- compiled horizon masks with exact spherical curvature,
   as a function of azimuth and range;
 * :mod:`~lunarnav.terrain.visibility` -- lines of sight blocked by terrain (centre or limb);
+* :mod:`~lunarnav.terrain.height_bound` -- upper bounds of the heights over blocks of cells and
+  of the elevation the terrain along a ray can reach (what the sky settles without rays);
 * :mod:`~lunarnav.terrain.bundled` -- the data the project ships (LOLA LDEM_4, two south-pole
   grids) and the named south-pole sites.
 * :mod:`~lunarnav.terrain.drape` -- tracks draped on a DEM (the height smoothed along the path,

@@ -1,0 +1,126 @@
+"""Upper bounds of the far terrain (``lunarnav.terrain.height_bound``) and the flags they settle.
+
+The sky settles a source above the near skyline without the far rays when it is also above
+a bound of the far field (``lunarnav.sky.terrain_masks._Columns.far_bounds``): the heights'
+bound over blocks (Catmull-Rom overshoots its stencil's highest node by at most 0.28125 of
+the stencil's range), the exact elevation of a point at radius rho and central angle theta
+from an observer at H0 (``docs/physics.md#terrain``), and the parallax window of the anchor
+rays that can bracket an azimuth. Checked here against the whole far field's band points and
+the whole masks (``farfield.far_field`` over every bin, ``combine``), and the flags of a
+beacon beyond the near field against the whole masks' profiles.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from lunarnav.core import navigation_errors as ne
+from lunarnav.core import tracks
+from lunarnav.core.constants import R_MOON
+from lunarnav.sky import terrain_masks as tmk
+from lunarnav.study import sky_config as sc
+from lunarnav.terrain import _interp_kernel as ik
+from lunarnav.terrain import farfield as ff
+from lunarnav.terrain import height_bound as hb
+from lunarnav.terrain.visibility import angles, blocked_by_terrain
+
+DURATION = 1200.0  # s of the paper's circle at 1 Hz: 53 masks on 9 anchors
+
+
+@pytest.fixture(scope="module")
+def stretch():
+    option = sc.sky_terrain(sc.sky_config({"sky": {"terrain": {"dem": "south-pole"}}}))
+    spec = tracks.PRESETS["circle-connecting-ridge"]
+    track = tracks.make_track(spec, tracks.time_grid(DURATION, 1.0))
+    C = ne.C_mn_along(track)
+    return option, track, C, tmk.track_masks(option, track, C)
+
+
+def _whole(option, tm, j):
+    sites = tm.columns.sites
+    lat, lon, C, a, reach_m = sites[j]
+    la, lo, Ca = sites[next(i for i, site in enumerate(sites) if site[3] == a)][:3]
+    far = ff.far_field(option.stack, la, lo, option.height, option.r_near, C_mn=Ca)
+    near = ff.near_field(option.stack, lat, lon, option.height, reach_m, C_mn=C)
+    return near, far, ff.combine(near, far)
+
+
+def test_catmull_rom_overshoot_bound():
+    # the 1-D weights sum to one; their absolute values to at most 1.25 (at t = 1/2), so the
+    # 2-D product's negative weights sum to at most (1.25^2 - 1) / 2 = 0.28125
+    t = np.linspace(0.0, 1.0, 20001)
+    w = np.array(ik._weights_h.py_func(t))
+    assert np.allclose(w.sum(axis=0), 1.0, atol=1e-15)
+    worst = np.abs(w).sum(axis=0).max()
+    assert worst == pytest.approx(1.25, abs=1e-9)
+    assert (worst**2 - 1.0) / 2.0 <= hb.OVERSHOOT
+
+
+def test_block_heights_bound_the_stack(stretch):
+    option, track, _, tm = stretch
+    blocks = tm.columns._height_blocks()
+    rng = np.random.default_rng(27)
+    # points within 60 km of the track's start: each below every block whose cap holds it
+    u0 = track.r_m[0] / np.linalg.norm(track.r_m[0])
+    e = np.cross(u0, [0.0, 0.0, 1.0])
+    e /= np.linalg.norm(e)
+    n = np.cross(u0, e)
+    s = 60e3 / R_MOON * np.sqrt(rng.random(4000))
+    a = 2.0 * math.pi * rng.random(4000)
+    u = np.cos(s)[:, None] * u0 + np.sin(s)[:, None] * (np.cos(a)[:, None] * n + np.sin(a)[:, None] * e)
+    cov, h, _ = option.stack.evaluate(u)
+    th = np.arccos(np.clip(u[cov] @ blocks.centre.T, -1.0, 1.0))  # (points, blocks)
+    inside = th <= blocks.radius[None, :]
+    assert inside.any(axis=1).all()  # every covered point lies in a kept block
+    top = np.where(inside, blocks.height[None, :], -np.inf).max(axis=1)
+    assert np.all(h[cov] <= top)
+
+
+def test_far_bounds_hold_the_whole_masks(stretch):
+    option, _, _, tm = stretch
+    cols = tm.columns
+    for j in (0, 5, len(tm.masks) // 2, len(tm.masks) - 1):
+        near, far, whole = _whole(option, tm, j)
+        obs, *_ = cols._geometry(j)
+        # every band point of the whole far field, seen from the mask's observer, is under its ray's bound
+        _, dshift = ff.moved(far, obs, cols.sites[j][2])
+        ends = np.append(far.band_start[1:], len(far.range))
+        last = np.clip(far.reach[None, :] - 1, far.band_start[:, None], ends[:, None] - 1)
+        top = far.elevation[np.arange(far.elevation.shape[0])[None, :], last]
+        reached = far.reach[None, :] > far.band_start[:, None]
+        seen = np.where(reached, top + dshift, -np.inf)
+        rays = cols._ray_bound(cols.sites[j][3])
+        assert np.all(seen <= rays[None, :])
+        # and the whole mask's horizon is under the near horizon and the far bound, at every bin
+        U = cols.far_bounds({j: np.arange(cols.n_az)})[j]
+        nh = near.horizon
+        assert np.all(whole.horizon <= np.maximum(nh, U))
+        # resolved in azimuth: below the highest far-set horizon (which one bound for every
+        # azimuth would be above) at a third of the bins or more (measured 0.35 to 0.45 here:
+        # the ridge rises 3 km within 8 km of the crater floor, a 20-deg far skyline)
+        sets = whole.horizon > nh
+        assert sets.any() and np.mean(U < whole.horizon[sets].max()) > 0.3
+
+
+def test_far_beacon_flags_are_the_whole_masks(stretch):
+    option, track, C, _ = stretch
+    tm = tmk.track_masks(option, track, C)
+    n = len(track.t)
+    up = track.r_m / np.linalg.norm(track.r_m, axis=1, keepdims=True)
+    # a beacon 12 km from the first point (beyond the 6-km near field), toward the circle's centre
+    north = C[:, :, 1]
+    b = np.cos(12e3 / R_MOON) * up[0] * R_MOON + np.sin(12e3 / R_MOON) * R_MOON * north[0]
+    r_b = np.repeat(b[None], n, axis=0)
+    ground = R_MOON * np.arccos(np.clip(up @ (b / np.linalg.norm(b)), -1.0, 1.0))
+    assert ground.min() > 7e3
+    got = tmk.blocked(tm, option, "beacon", r_b, ground)
+    norm = np.linalg.norm(r_b[:1], axis=-1)
+    _, h, _ = option.stack.evaluate(r_b[:1] / norm[:, None])
+    r_b = r_b * ((norm[0] + h[0]) / norm[0])
+    ref = np.zeros(n, dtype=bool)
+    for j, sel in tm.slices():
+        w = _whole(option, tm, j)[2]
+        a_, e_ = angles(w, r_b[sel] - w.C_mn[:, 2] * w.observer_radius)
+        ref[sel] = blocked_by_terrain(w, a_, e_, distance=ground[sel])
+    assert np.array_equal(got, ref)
