@@ -9,7 +9,8 @@ per site and stack::
 (CPU time, user + sys, of :func:`lunarnav.terrain.horizon.horizon_mask` after a warm-up
 that compiles or loads the numba cache; goal < 0.1 s per site). Then, unless ``--no-sky``,
 the default sources' sky of a 6-h 1-Hz track parked on, circling (the paper's 15-km circle,
-940 masks) and driving out and back on Connecting Ridge (the draped traverse
+940 masks), driving the paper's straight track from (``straight-connecting-ridge``) and
+driving out and back on Connecting Ridge (the draped traverse
 ``traverse-connecting-ridge`` of ``config/extras.yaml``, :data:`lunarnav.terrain.drape.TRAVERSE`,
 47 masks), after a warm-up of the terrain kernels (a 10-min parked track), smooth and
 with ``sky.terrain: {dem: south-pole}`` (masks every 100 m; goal: within 2x),
@@ -110,7 +111,12 @@ def skies(epoch):
     option = sky_config.sky_terrain(sky_config.sky_config({"sky": {"terrain": {"dem": "south-pole"}}}))
     spec = tracks.PRESETS["static-connecting-ridge"]  # warm-up of the terrain kernels (one mask)
     sky.sky_geometry(tracks.make_track(spec, tracks.time_grid(600.0, 1.0)), epoch, sources, terrain=option)
-    for name in ("static-connecting-ridge", "circle-connecting-ridge", drape.TRAVERSE.name):
+    for name in (
+        "static-connecting-ridge",
+        "circle-connecting-ridge",
+        "straight-connecting-ridge",
+        drape.TRAVERSE.name,
+    ):
         if name == drape.TRAVERSE.name:  # the driven traverse, draped on the 40-m grid (its height unused)
             track, _ = drape.traverse()
         else:
