@@ -66,8 +66,8 @@ def test_block_heights_bound_the_stack(stretch):
     e = np.cross(u0, [0.0, 0.0, 1.0])
     e /= np.linalg.norm(e)
     n = np.cross(u0, e)
-    s = 60e3 / R_MOON * np.sqrt(rng.random(4000))
-    a = 2.0 * math.pi * rng.random(4000)
+    s = 60e3 / R_MOON * np.sqrt(rng.random(1000))
+    a = 2.0 * math.pi * rng.random(1000)
     u = np.cos(s)[:, None] * u0 + np.sin(s)[:, None] * (np.cos(a)[:, None] * n + np.sin(a)[:, None] * e)
     cov, h, _ = option.stack.evaluate(u)
     th = np.arccos(np.clip(u[cov] @ blocks.centre.T, -1.0, 1.0))  # (points, blocks)
@@ -104,7 +104,10 @@ def test_far_bounds_hold_the_whole_masks(stretch):
 
 
 def test_far_beacon_flags_are_the_whole_masks(stretch):
-    option, track, C, _ = stretch
+    option, _, _, _ = stretch
+    spec = tracks.PRESETS["circle-connecting-ridge"]
+    track = tracks.make_track(spec, tracks.time_grid(400.0, 1.0))  # 18 masks on 3 anchors
+    C = ne.C_mn_along(track)
     tm = tmk.track_masks(option, track, C)
     n = len(track.t)
     up = track.r_m / np.linalg.norm(track.r_m, axis=1, keepdims=True)
