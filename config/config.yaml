@@ -170,6 +170,11 @@ sweeps:
   # and the beacon mast; LinCov against site latitude) and the Connecting Ridge scenario are opt-in:
   # config/extras.yaml (snakemake --cores 2 --configfile config/extras.yaml).
 
+# One job per sweep (all its points, one after the other) rather than one per point (the
+# schema's default, for a cluster): the same point files, each job's ~2-s start-up paid once
+# per sweep instead of once per point (20 jobs -> 2 in the default run).
+sweep_jobs: sweep
+
 # ---- sky geometry (lunarnav.sky.geometry, lunarnav.study.sky_config) ----
 # Sources seen from every track of the scenarios with `sky: true`, written to
 # results/sky/<scenario>/<track>.nc (azimuth, elevation, range, range_rate, visible) with a

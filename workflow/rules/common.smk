@@ -288,6 +288,41 @@ def job_resource(name, key):
     return lambda wildcards, threads: _job_resource(name, key, wildcards, threads)
 
 
+# The one job of a sweep (config sweep_jobs: sweep; sweeps.smk).
+def sweep_rule_names(sweeps):
+    """``{sweep: rule name}`` of the one-job-per-sweep rules: ``sweep_points_<sweep>`` with
+    the characters a rule name cannot hold ('-', '.') as '_' (and a number if two collide).
+    """
+    names = {}
+    for i, name in enumerate(sweeps):
+        rule_name = f"sweep_points_{re.sub(r'[^A-Za-z0-9_]', '_', name)}"
+        if rule_name in names.values():
+            rule_name = f"{rule_name}_{i}"
+        names[name] = rule_name
+    return names
+
+
+def sweep_job_resources(sweep, threads=1):
+    """Resources of the one job of a sweep: its points one after the other (the runtimes
+    summed), one point's arrays in memory at a time (the largest point's memory)."""
+    sizes = [
+        lres.measured_floor(
+            "sweep_point",
+            lres.sweep_point_size(
+                lsweeps.point_scenario(config, sweep, sweep.point(path)),
+                sweep.method,
+                threads,
+            ),
+        )
+        for path in sweep.paths
+    ]
+    return {
+        "runtime": sum(s["runtime"] for s in sizes),
+        "mem_mb": max(s["mem_mb"] for s in sizes),
+        "cpus_per_task": max(s["cpus_per_task"] for s in sizes),
+    }
+
+
 # ---- sky geometry: the sky block, the scenarios with sky: true (checked in check_study) ----
 SKY = STUDY.sky
 SKY_SCENARIOS = list(STUDY.sky_scenarios)

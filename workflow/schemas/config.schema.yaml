@@ -13,7 +13,7 @@ title: lunarnav study configuration
 # the same one-line style.
 description: >-
   a mapping with keys seed, maxima_histories, epoch, limits, implausible_speed_m_per_s, tracks,
-  scenarios (and sweeps, sky, aiding, published)
+  scenarios (and sweeps, sweep_jobs, sky, aiding, published)
 type: object
 additionalProperties: false
 required: [scenarios]
@@ -96,6 +96,16 @@ properties:
     exclusiveMinimum: 0
     maximum: 1000
     default: 5.0
+  sweep_jobs:
+    description: >-
+      one of point, sweep (point: one workflow job per grid point of a sweep; sweep: one
+      job for all the points of a sweep, one after the other) -- the point files are the same
+      either way; every job pays a start-up of about 2 s (Snakemake's spawn, the interpreter,
+      the library's imports) beside a LinCov point's 2-4 s, so on a workstation one job per
+      sweep saves most of that, while on a cluster one job per point runs the points on
+      separate nodes, and adding a grid value runs only the new points' jobs
+    enum: [point, sweep]
+    default: point
   tracks:
     description: a mapping of track names to track parameters
     type: object

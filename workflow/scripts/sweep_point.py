@@ -1,4 +1,8 @@
-"""Rule ``sweep_point``: one grid point of a parameter sweep on every track -> NetCDF.
+"""Rules ``sweep_point`` and ``sweep_points_<sweep>``: points of a parameter sweep on every track -> NetCDF.
+
+Rule ``sweep_point`` runs one point (params ``point``, one output); the one job of a sweep
+(config ``sweep_jobs: sweep``) runs all its points one after the other (params ``points``, the
+outputs in the same order), each written as ``sweep_point`` writes it.
 
 LinCov sweeps store ``position_sigma``, ``velocity_sigma``, ``attitude_sigma`` (track,
 enu, time); Monte Carlo sweeps ``position_error`` (track, history, enu, time). The point's
@@ -22,7 +26,15 @@ from lunarnav.study import progress, sweep_points  # noqa: E402
 
 def main(job):
     log = _helpers.configure_logging(job)
-    params = job.params.point
+    points = job.params.points if "points" in job.params.keys() else [job.params.point]
+    if len(points) != len(job.output):
+        raise SystemExit(f"{len(points)} sweep points but {len(job.output)} output files")
+    for params, path in zip(points, job.output):
+        write_point(job, log, params, path)
+
+
+def write_point(job, log, params, path):
+    """One point on every track of its sweep, written to ``path``."""
     log.info("sweep %s, point %s (%s)", params["sweep"], params["point"], params["method"])
     t0 = time.perf_counter()
     n_tracks = len(sweep_points.point_scenario(params).tracks)
@@ -31,8 +43,8 @@ def main(job):
     )
     log.info("computed %d track(s) in %.2f s", len(results), time.perf_counter() - t0)
     ds = products.sweep_point_dataset(params, results, snakemake_job=_helpers.under_snakemake(job))
-    netcdf.write_netcdf(ds, job.output[0], chunk_history=10)
-    log.info("wrote %s", job.output[0])
+    netcdf.write_netcdf(ds, path, chunk_history=10)
+    log.info("wrote %s", path)
 
 
 if __name__ == "__main__":
