@@ -290,8 +290,8 @@ def job_resource(name, key):
 
 # The one job of a sweep (config sweep_jobs: sweep; sweeps.smk).
 def sweep_rule_names(sweeps):
-    """``{sweep: rule name}`` of the one-job-per-sweep rules: ``sweep_points_<sweep>`` with
-    the characters a rule name cannot hold ('-', '.') as '_' (and a number if two collide).
+    """The names of the one-job-per-sweep rules, by sweep: ``sweep_points_<sweep>``, with
+    '-' and '.' (not allowed in a rule's name) as '_', and a number if two names collide.
     """
     names = {}
     for i, name in enumerate(sweeps):
