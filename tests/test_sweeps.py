@@ -381,3 +381,56 @@ def test_a_point_reports_each_track_done_to_its_progress_and_its_results_do_not_
     assert count.n == len(SP.point_scenario(params[0]).tracks) == len(res) >= 1
     for name, (_track, lc) in res.items():
         np.testing.assert_array_equal(lc.position_sigma, results[0][name][1].position_sigma)
+
+
+#: Attributes that name the moment or the instance a file was written (lunarnav.io.netcdf's
+#: provenance), not its content.
+_WRITTEN_ATTRS = ("date_created", "date_modified", "date_issued", "history", "id")
+
+
+def _content(path):
+    ds = netcdf.open_product(path, decode_times=False).load()
+    ds.attrs = {k: v for k, v in ds.attrs.items() if k not in _WRITTEN_ATTRS}
+    return ds
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not (ROOT / "workflow" / "rules" / "sweeps.smk").is_file(), reason="no sweep rules")
+def test_one_job_per_sweep_writes_the_point_files_of_one_job_per_point(tmp_path):
+    # the same two-point sweep as above, run per point (the schema's default) and then as one
+    # job (sweep_jobs: sweep, config/config.yaml's choice): every point file the same
+    config = copy.deepcopy(CONFIG)
+    config["sweeps"] = {
+        "tw": {"base": "tiny", "method": "lincov", "grid": {"imu.gyro_bias_deg_per_h": [0.01, 0.1]}}
+    }
+    make_workdir(tmp_path, config)
+    base = "results/sweeps/tw"
+    points = [f"{base}/points/gyro_bias_deg_per_h~{g}.nc" for g in ("0.01", "0.1")]
+    snakemake(tmp_path, "--cores", "2", *points)
+    per_point = [_content(tmp_path / p) for p in points]
+    for p in points:
+        assert (tmp_path / "results/benchmarks/sweep_point/tw" / Path(p).name).with_suffix(".tsv").is_file()
+
+    config["sweep_jobs"] = "sweep"
+    (tmp_path / "config" / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    for p in points:
+        (tmp_path / p).unlink()
+    out, proc = planned_outputs(tmp_path, *points)
+    text = proc.stdout + proc.stderr
+    # one job (rule sweep_points_tw) plans both points
+    assert sorted(out) == sorted(points) and text.count("rule sweep_points_tw:") == 1, text[-3000:]
+    assert "rule sweep_point:" not in text
+    snakemake(tmp_path, "--cores", "2", *points)
+    for p, ref in zip(points, per_point):
+        got = _content(tmp_path / p)
+        assert got.identical(ref), p
+    log = (tmp_path / "results/logs/sweep_points/tw.log").read_text()
+    assert log.count("wrote ") == 2
+    assert (tmp_path / "results/benchmarks/sweep_points/tw.tsv").is_file()  # benchmarks/rule_table.py
+    assert planned_outputs(tmp_path, *points)[0] == []  # nothing left to do
+
+    # a new grid value: the sweep's one job again, all its points
+    config["sweeps"]["tw"]["grid"]["imu.gyro_bias_deg_per_h"].append(1)
+    (tmp_path / "config" / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    new = f"{base}/points/gyro_bias_deg_per_h~1.nc"
+    assert sorted(planned_outputs(tmp_path, new)[0]) == sorted(points + [new])
