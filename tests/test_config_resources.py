@@ -45,6 +45,18 @@ def test_job_count_follows_the_rules():
     assert resources.sweep_job_count(grid) == 30**4 + 1
 
 
+def test_one_job_per_sweep_counts_two_jobs_and_keeps_the_files_and_the_peak():
+    # sweep_jobs: sweep -- one job writes every point (one after the other), the summary is
+    # the second; the same files on disk, the same largest point in memory at once
+    points = [_scenario(duration_h=h) for h in (1, 2, 3)]
+    each = resources.estimate_sweep("w", "lincov", points)
+    one = resources.estimate_sweep("w", "lincov", points, one_job=True)
+    assert (each.jobs, one.jobs) == (3 + 1, 1 + 1)
+    assert (one.disk_bytes, one.memory_bytes) == (each.disk_bytes, each.memory_bytes)
+    # two job start-ups fewer, the same propagation
+    assert each.cpu_seconds - one.cpu_seconds == pytest.approx(2 * resources.JOB_START_S)
+
+
 def test_memory_grows_with_the_batch_not_the_study():
     small = resources.estimate_scenario(_scenario(histories=100, histories_per_job=10))
     big = resources.estimate_scenario(_scenario(histories=100, histories_per_job=100))

@@ -153,7 +153,11 @@ def check_study(config, schema_path=None, decimate_s=COVARIANCE_SPACING_S):
         points = [_sweeps.point_scenario(cfg, sw, p) for p in sw.points]
         for p, sc in zip(sw.points, points):
             _check_drapes(sc, f"config.sweeps.{name}.grid (point {p})")
-        estimates.append(_resources.estimate_sweep(name, sw.method, points, decimate_s))
+        estimates.append(
+            _resources.estimate_sweep(
+                name, sw.method, points, decimate_s, one_job=cfg["sweep_jobs"] == "sweep"
+            )
+        )
     _resources.check_limits(estimates, limits)
     for sw in sweeps.values():
         if sw.method == "aiding":

@@ -375,7 +375,7 @@ def sweep_job_count(grid):
     return points + 1
 
 
-def estimate_sweep(name, method, point_scenarios, decimate_s=COVARIANCE_SPACING_S):
+def estimate_sweep(name, method, point_scenarios, decimate_s=COVARIANCE_SPACING_S, one_job=False):
     """Disk, peak memory per job and job count of one sweep.
 
     Parameters
@@ -386,6 +386,10 @@ def estimate_sweep(name, method, point_scenarios, decimate_s=COVARIANCE_SPACING_
     point_scenarios : sequence of lunarnav.study.scenario.Scenario
         The resolved scenario of every point (its tracks are the point's).
     decimate_s : float [s]
+    one_job : bool
+        All the points in one job (config ``sweep_jobs: sweep``) rather than one job each; the
+        summary is one more job either way. The peak memory is one point's: the job writes
+        each point before it computes the next.
 
     Returns
     -------
@@ -410,15 +414,16 @@ def estimate_sweep(name, method, point_scenarios, decimate_s=COVARIANCE_SPACING_
         disk += size + NETCDF_FILE_BYTES
         if mem > memory:
             memory, biggest = mem, what
+    jobs = (1 if one_job else len(point_scenarios)) + 1
     return Estimate(
         kind="sweep",
         name=name,
         disk_bytes=disk,
         memory_bytes=memory,
-        jobs=len(point_scenarios) + 1,
+        jobs=jobs,
         biggest_job=biggest or "summary",
         keys=(f"config.sweeps.{name}.grid",) * 3,
-        cpu_seconds=cpu_seconds(len(point_scenarios) + 1, history_steps, lincov_steps),
+        cpu_seconds=cpu_seconds(jobs, history_steps, lincov_steps),
     )
 
 
