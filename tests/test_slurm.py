@@ -1,10 +1,10 @@
 """The workflow on a real single-node SLURM cluster (slurmctld + slurmd + munged on this host).
 
-Run by ``.ci/run`` after the README's test command, once the ``[slurm]`` extra
-(``snakemake-executor-plugin-slurm``) is added to the venv, when it is root and apt-get could
-install the Debian packages ``slurm-wlm`` and ``munge``::
+Run by ``.ci/run`` next to the README's test command (in the background while the suite
+runs), in a venv of its own with the ``[slurm]`` extra (``snakemake-executor-plugin-slurm``),
+when it is root and apt-get could install the Debian packages ``slurm-wlm`` and ``munge``::
 
-    LUNARNAV_SLURM_TEST=1 .venv/bin/python -m pytest -q tests/test_slurm.py
+    LUNARNAV_SLURM_TEST=1 <venv>/bin/python -m pytest -q tests/test_slurm.py
 
 Elsewhere (the README's test command itself, the venv without the plugin) every test here
 skips with the reason. The cluster is built from nothing in a temporary directory
@@ -26,6 +26,7 @@ What is shown:
 
 from __future__ import annotations
 
+import hashlib
 import importlib.util
 import os
 import shutil
@@ -54,7 +55,7 @@ ENV_FLAG = "LUNARNAV_SLURM_TEST"
 def _skip_reason():
     if os.environ.get(ENV_FLAG) != "1":
         return (
-            f"{ENV_FLAG}=1 not set: the SLURM cluster test runs from .ci/run (after the suite) with "
+            f"{ENV_FLAG}=1 not set: the SLURM cluster test runs from .ci/run (next to the suite) with "
             "the [slurm] extra (as root, with slurm-wlm and munge installed)"
         )
     if importlib.util.find_spec("snakemake_executor_plugin_slurm") is None:
@@ -101,7 +102,9 @@ TARGETS = (CUBE, SWEEP)
 #: plugin (2.8) checks first after the initial interval and then adds 10 s per check that
 #: finds nothing finished; a job here takes 8-15 s on a quiet 2-core machine (two nested
 #: Snakemake starts), so 3 s gives checks at 3, 16, 39 s: most jobs are seen at 16 s
-#: (1 s: at 12 s or 33 s).
+#: (1 s: at 12 s or 33 s). ``--jobs 8``: every job that is ready is submitted at once (at most
+#: 4 are), and slurmctld starts the next one on the node's two CPUs the moment one ends; with
+#: 4, a propagate job waited in Snakemake for a sweep point's end to be polled (16 s).
 CLUSTER_ARGS = (
     "--profile",
     "profiles/slurm",
@@ -120,18 +123,79 @@ CLUSTER_ARGS = (
     "0",
     "--slurm-keep-successful-logs",
     "--jobs",
-    "4",
+    "8",
 )
 #: Bound on one Snakemake run [s]; it may ignore SIGTERM, so it gets SIGINT (timeout -s INT).
 RUN_TIMEOUT_S = 600
 
 
+#: The folder of the numba caches this module's runs compiled (:func:`keep_compiled`) while
+#: it runs (:func:`compiled`); None: nothing kept.
+_COMPILED = {"dir": None}
+
+
+@pytest.fixture(scope="module", autouse=True)
+def compiled(tmp_path_factory):
+    """The folder of :func:`keep_compiled` for this module's runs."""
+    _COMPILED["dir"] = tmp_path_factory.mktemp("numba-cache")
+    yield _COMPILED["dir"]
+    _COMPILED["dir"] = None
+
+
+def _numba_subfolder(module_dir):
+    """numba's cache folder name for the kernels of ``module_dir`` (numba 0.59-0.68,
+    ``_CacheLocator.get_suitable_cache_subpath``): its name and the SHA-1 of its absolute path."""
+    path = os.path.abspath(module_dir)
+    return f"{os.path.basename(path)}_{hashlib.sha1(path.encode()).hexdigest()}"
+
+
+def _package_dirs(src):
+    """The package's folders under ``src`` (``lunarnav`` and its subpackages)."""
+    dirs = [src / "lunarnav", *(src / "lunarnav").rglob("*")]
+    return [d for d in dirs if d.is_dir() and "__pycache__" not in d.parts]
+
+
+def _package_name(src, folder):
+    """``lunarnav.core`` for ``src/lunarnav/core``."""
+    return ".".join(folder.relative_to(src).parts)
+
+
+def keep_compiled(workdir):
+    """Keep the kernels numba compiled in ``workdir/src`` for the next working directory.
+
+    Each working directory has its own copy of ``src``, so without this every run here
+    compiled the propagation and LinCov kernels again (the two propagate jobs of a run at
+    once). The cache (``lunarnav.core.jit``: ``src/lunarnav/__pycache__/numba-<digest of the
+    sources>/``) holds one folder per module folder, named by the SHA-1 of its absolute path;
+    an entry is keyed by the source file's SHA-256, the function's bytecode and the CPU. So
+    the entries are kept by the module folder's package name
+    (:func:`make_workdir` files them under the new path's name): the same code, loaded
+    instead of compiled. The jobs' results do not depend on it (the cube compared with the
+    local run's is bit for bit either way).
+    """
+    src, kept = Path(workdir) / "src", _COMPILED["dir"]
+    if kept is None:
+        return
+    where = {_numba_subfolder(d): _package_name(src, d) for d in _package_dirs(src)}
+    for cache in (src / "lunarnav" / "__pycache__").glob("numba-*"):
+        for sub in cache.iterdir():
+            if sub.name in where:
+                shutil.copytree(sub, kept / cache.name / where[sub.name], dirs_exist_ok=True)
+
+
 def make_workdir(path, config=CONFIG):
-    """A copy of the checkout (Snakefile, workflow, profiles, src, docs) with ``config``."""
+    """A copy of the checkout (Snakefile, workflow, profiles, src, docs) with ``config``, its
+    ``src`` with the numba caches compiled so far (:func:`keep_compiled`)."""
     path = Path(path)
     shutil.copy(ROOT / "Snakefile", path / "Snakefile")
     for d in ("workflow", "profiles", "src", "docs"):
         shutil.copytree(ROOT / d, path / d, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+    kept = _COMPILED["dir"]
+    for cache in kept.glob("numba-*") if kept is not None else ():
+        for d in _package_dirs(path / "src"):
+            if (cache / _package_name(path / "src", d)).is_dir():
+                dest = path / "src" / "lunarnav" / "__pycache__" / cache.name / _numba_subfolder(d)
+                shutil.copytree(cache / _package_name(path / "src", d), dest)
     (path / "config").mkdir()
     (path / "config" / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
     return path
@@ -150,6 +214,7 @@ def run(workdir, *args, env=None, check=True, background=False):
     if background:
         return subprocess.Popen(cmd, **kw)
     proc = subprocess.run(cmd, **kw)
+    keep_compiled(workdir)
     if check and proc.returncode != 0:
         raise AssertionError(f"snakemake {' '.join(args)} exited {proc.returncode}:\n{proc.stdout[-6000:]}")
     return proc
@@ -225,13 +290,15 @@ def cluster():
 
 @pytest.fixture(scope="module")
 def local_cube(tmp_path_factory):
+    """The cube of the local run (only the cube is compared: the sweep is not run here)."""
     work = make_workdir(tmp_path_factory.mktemp("local"))
-    run(work, "--cores", "2", *TARGETS)
+    run(work, "--cores", "2", CUBE)
     return cube_bytes(work / CUBE)
 
 
 @pytest.fixture(scope="module")
-def cluster_run(cluster, tmp_path_factory):
+def cluster_run(cluster, local_cube, tmp_path_factory):
+    # after the local run: its compiled kernels are loaded, not compiled again (keep_compiled)
     work = make_workdir(tmp_path_factory.mktemp("cluster"))
     t0 = time.monotonic()
     proc = run(work, *CLUSTER_ARGS, *TARGETS, env=cluster.env)
@@ -264,7 +331,8 @@ def test_failed_cluster_job_fails_the_run_naming_its_log(cluster, tmp_path):
 
     work = make_workdir(tmp_path)
     truth = "results/tracks/tiny/circle.nc"
-    run(work, "--cores", "1", truth)
+    # the noise too (it does not read the truth file): on the cluster only the propagate jobs
+    run(work, "--cores", "2", truth, "results/noise/tiny/circle.nc")
     with netCDF4.Dataset(work / truth, "a") as nc:
         nc["latitude"][:] = nc["latitude"][:] + 0.01
     proc = run(work, *CLUSTER_ARGS, CUBE, env=cluster.env, check=False)
