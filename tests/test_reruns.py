@@ -16,14 +16,24 @@ from conftest import ROOT, snakemake
 INERTIAL = {"tracks", "noise", "propagate", "cube", "lincov", "maxima", "tables", "sites_table"}
 
 
-@pytest.fixture
-def copy(study, tmp_path):
-    work = tmp_path / "copy"
+@pytest.fixture(scope="module")
+def touched(study, tmp_path_factory):
+    """The study with a copy of the library, its code recorded as the code of its results."""
+    work = tmp_path_factory.mktemp("reruns") / "touched"
     shutil.copytree(study, work, symlinks=True, ignore=shutil.ignore_patterns("__pycache__", "log"))
     shutil.copytree(ROOT / "src", work / "src", ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
     # the study ran with the package on the path when the session started; record the copy's
     # code as the code of its results (Snakemake's --touch stores the params, runs no job)
     snakemake(work, "--touch", "--cores", "1")
+    return work
+
+
+@pytest.fixture
+def copy(touched, tmp_path):
+    """A copy of :func:`touched` for one test (each edits its library): files, modification
+    times and Snakemake's metadata as they are, so one ``--touch`` serves every test."""
+    work = tmp_path / "copy"
+    shutil.copytree(touched, work, symlinks=True, ignore=shutil.ignore_patterns("__pycache__", "log"))
     return work
 
 
