@@ -182,6 +182,10 @@ REVALIDATE = 2
 
 # modes of :func:`admit` and actions of :func:`after_test`
 _EXCLUDED, _FREE, _TEST = 0, 1, 2
+#: The rows of the recovery book (:func:`recovery_book`), one column per group: the consecutive
+#: rejections, the rows left of the re-admission window, the validated flag, the consecutive
+#: passes, the exclusion flag.
+_RUN, _WINDOW, _VALIDATED, _PASSES, _OUT = range(5)
 _ACCEPT, _REJECT, _READMIT, _READMIT_ALL = 0, 1, 2, 3
 
 
@@ -281,17 +285,17 @@ def recovery_book(n_groups):
     source's or sensor's rows of one measurement type): the consecutive rejections, the rows
     left of the re-admission window, the validated flag, the consecutive passes and the
     exclusion flag (module docstring)."""
-    return np.zeros((5, max(int(n_groups), 1)), np.int64)
+    return np.zeros((_OUT + 1, max(int(n_groups), 1)), np.int64)
 
 
 @njit(cache=True, inline="always")
 def admit(g, book):
     """How a row of group ``g`` is met: 0 excluded (skipped), 1 in its re-admission window
     (updated untested), 2 tested by the gate."""
-    if book[4, g]:
+    if book[_OUT, g]:
         return _EXCLUDED
-    if book[1, g] > 0:
-        book[1, g] -= 1
+    if book[_WINDOW, g] > 0:
+        book[_WINDOW, g] -= 1
         return _FREE
     return _TEST
 
@@ -307,27 +311,27 @@ def after_test(g, rejected, book, n, window):
     is the suspect). A re-admitted row is updated, and the group's next ``window`` rows
     untested. ``n`` 0: no recovery, the plain gate."""
     if not rejected:
-        book[0, g] = 0
-        book[3, g] += 1
-        if book[3, g] >= REVALIDATE * n:
-            book[2, g] = 1
+        book[_RUN, g] = 0
+        book[_PASSES, g] += 1
+        if book[_PASSES, g] >= REVALIDATE * n:
+            book[_VALIDATED, g] = 1
         return _ACCEPT
-    book[3, g] = 0
-    book[0, g] += 1
-    if n == 0 or book[0, g] < n:
+    book[_PASSES, g] = 0
+    book[_RUN, g] += 1
+    if n == 0 or book[_RUN, g] < n:
         return _REJECT
-    book[0, g] = 0
+    book[_RUN, g] = 0
     others = False
     for h in range(book.shape[1]):
-        if h != g and book[3, h] >= n:
+        if h != g and book[_PASSES, h] >= n:
             others = True
     if not others:
-        book[1, g] = window
+        book[_WINDOW, g] = window
         return _READMIT_ALL
-    if book[2, g] == 0:
-        book[1, g] = window
+    if book[_VALIDATED, g] == 0:
+        book[_WINDOW, g] = window
         return _READMIT
-    book[4, g] = 1
+    book[_OUT, g] = 1
     return _REJECT
 
 
