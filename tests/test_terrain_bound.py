@@ -14,12 +14,12 @@ import math
 
 import numpy as np
 import pytest
+from terrain_stretch import circle_stretch, whole_mask
 
 from lunarnav.core import navigation_errors as ne
 from lunarnav.core import tracks
 from lunarnav.core.constants import R_MOON
 from lunarnav.sky import terrain_masks as tmk
-from lunarnav.study import sky_config as sc
 from lunarnav.terrain import _interp_kernel as ik
 from lunarnav.terrain import farfield as ff
 from lunarnav.terrain import height_bound as hb
@@ -30,20 +30,8 @@ DURATION = 1200.0  # s of the paper's circle at 1 Hz: 53 masks on 9 anchors
 
 @pytest.fixture(scope="module")
 def stretch():
-    option = sc.sky_terrain(sc.sky_config({"sky": {"terrain": {"dem": "south-pole"}}}))
-    spec = tracks.PRESETS["circle-connecting-ridge"]
-    track = tracks.make_track(spec, tracks.time_grid(DURATION, 1.0))
-    C = ne.C_mn_along(track)
+    option, track, C = circle_stretch(DURATION)
     return option, track, C, tmk.track_masks(option, track, C)
-
-
-def _whole(option, tm, j):
-    sites = tm.columns.sites
-    lat, lon, C, a, reach_m = sites[j]
-    la, lo, Ca = sites[next(i for i, site in enumerate(sites) if site[3] == a)][:3]
-    far = ff.far_field(option.stack, la, lo, option.height, option.r_near, C_mn=Ca)
-    near = ff.near_field(option.stack, lat, lon, option.height, reach_m, C_mn=C)
-    return near, far, ff.combine(near, far)
 
 
 def test_catmull_rom_overshoot_bound():
@@ -81,7 +69,7 @@ def test_far_bounds_hold_the_whole_masks(stretch):
     option, _, _, tm = stretch
     cols = tm.columns
     for j in (0, 5, len(tm.masks) // 2, len(tm.masks) - 1):
-        near, far, whole = _whole(option, tm, j)
+        near, far, whole = whole_mask(option, tm, j)
         obs, *_ = cols._geometry(j)
         # every band point of the whole far field, seen from the mask's observer, is under its ray's bound
         _, dshift = ff.moved(far, obs, cols.sites[j][2])
@@ -123,7 +111,7 @@ def test_far_beacon_flags_are_the_whole_masks(stretch):
     r_b = r_b * ((norm[0] + h[0]) / norm[0])
     ref = np.zeros(n, dtype=bool)
     for j, sel in tm.slices():
-        w = _whole(option, tm, j)[2]
+        w = whole_mask(option, tm, j)[2]
         a_, e_ = angles(w, r_b[sel] - w.C_mn[:, 2] * w.observer_radius)
         ref[sel] = blocked_by_terrain(w, a_, e_, distance=ground[sel])
     assert np.array_equal(got, ref)

@@ -15,12 +15,10 @@ import math
 
 import numpy as np
 import pytest
+from terrain_stretch import circle_stretch, whole_mask
 
-from lunarnav.core import navigation_errors as ne
-from lunarnav.core import tracks
 from lunarnav.core.constants import R_MOON
 from lunarnav.sky import terrain_masks as tmk
-from lunarnav.study import sky_config as sc
 from lunarnav.terrain import farfield as ff
 from lunarnav.terrain.visibility import angles, blocked_by_terrain
 
@@ -29,22 +27,14 @@ DURATION = 1200.0  # s of the circle at 1 Hz: 5.3 km, 53 masks on 9 anchors
 
 @pytest.fixture(scope="module")
 def stretch():
-    option = sc.sky_terrain(sc.sky_config({"sky": {"terrain": {"dem": "south-pole"}}}))
-    spec = tracks.PRESETS["circle-connecting-ridge"]
-    track = tracks.make_track(spec, tracks.time_grid(DURATION, 1.0))
-    C = ne.C_mn_along(track)
-    return option, track, C
+    return circle_stretch(DURATION)
 
 
 def _whole(option, tm, j):
-    """Mask j as the whole-mask path computes it: near_field and far_field over every bin, combine."""
-    sites = tm.columns.sites
-    lat, lon, C, a, reach_m = sites[j]
-    la, lo, Ca = sites[next(i for i, site in enumerate(sites) if site[3] == a)][:3]  # the anchor's point
-    far = ff.far_field(option.stack, la, lo, option.height, option.r_near, C_mn=Ca)
-    near = ff.near_field(option.stack, lat, lon, option.height, reach_m, C_mn=C)
+    """Mask j as the whole-mask path computes it (its near field's terrain height the mask's)."""
+    near, _, whole = whole_mask(option, tm, j)
     assert tm.masks[j].terrain_height == near.terrain_height
-    return ff.combine(near, far)
+    return whole
 
 
 def test_columns_are_the_whole_masks_bit_for_bit(stretch):
