@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 import pytest
-from terrain_stretch import circle_stretch, whole_mask
+from terrain_stretch import beacon_flags, circle_stretch, whole_mask
 
 from lunarnav.core import navigation_errors as ne
 from lunarnav.core import tracks
@@ -23,7 +23,6 @@ from lunarnav.sky import terrain_masks as tmk
 from lunarnav.terrain import _interp_kernel as ik
 from lunarnav.terrain import farfield as ff
 from lunarnav.terrain import height_bound as hb
-from lunarnav.terrain.visibility import angles, blocked_by_terrain
 
 DURATION = 1200.0  # s of the paper's circle at 1 Hz: 53 masks on 9 anchors
 
@@ -97,21 +96,9 @@ def test_far_beacon_flags_are_the_whole_masks(stretch):
     track = tracks.make_track(spec, tracks.time_grid(400.0, 1.0))  # 18 masks on 3 anchors
     C = ne.C_mn_along(track)
     tm = tmk.track_masks(option, track, C)
-    n = len(track.t)
     up = track.r_m / np.linalg.norm(track.r_m, axis=1, keepdims=True)
     # a beacon 12 km from the first point (beyond the 6-km near field), toward the circle's centre
     north = C[:, :, 1]
-    b = np.cos(12e3 / R_MOON) * up[0] * R_MOON + np.sin(12e3 / R_MOON) * R_MOON * north[0]
-    r_b = np.repeat(b[None], n, axis=0)
-    ground = R_MOON * np.arccos(np.clip(up @ (b / np.linalg.norm(b)), -1.0, 1.0))
+    got, ref, ground = beacon_flags(option, tm, up, north, 12e3, lambda j: whole_mask(option, tm, j)[2])
     assert ground.min() > 7e3
-    got = tmk.blocked(tm, option, "beacon", r_b, ground)
-    norm = np.linalg.norm(r_b[:1], axis=-1)
-    _, h, _ = option.stack.evaluate(r_b[:1] / norm[:, None])
-    r_b = r_b * ((norm[0] + h[0]) / norm[0])
-    ref = np.zeros(n, dtype=bool)
-    for j, sel in tm.slices():
-        w = whole_mask(option, tm, j)[2]
-        a_, e_ = angles(w, r_b[sel] - w.C_mn[:, 2] * w.observer_radius)
-        ref[sel] = blocked_by_terrain(w, a_, e_, distance=ground[sel])
     assert np.array_equal(got, ref)

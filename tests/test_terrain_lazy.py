@@ -15,9 +15,8 @@ import math
 
 import numpy as np
 import pytest
-from terrain_stretch import circle_stretch, whole_mask
+from terrain_stretch import beacon_flags, circle_stretch, whole_mask
 
-from lunarnav.core.constants import R_MOON
 from lunarnav.sky import terrain_masks as tmk
 from lunarnav.terrain import farfield as ff
 from lunarnav.terrain.visibility import angles, blocked_by_terrain
@@ -108,19 +107,7 @@ def test_blocked_along_the_circle_is_the_whole_masks(stretch):
             assert np.array_equal(got, ref)
             assert 0 < ref.sum() < n  # the terrain hides it some of the time
     # a beacon on the terrain 3 km from the first point, toward the circle's centre
-    b = up[0] * R_MOON
-    b = np.cos(3e3 / R_MOON) * b + np.sin(3e3 / R_MOON) * R_MOON * north[0]
-    r_b = np.repeat(b[None], n, axis=0)
-    ground = R_MOON * np.arccos(np.clip(up @ (b / np.linalg.norm(b)), -1.0, 1.0))
-    got = tmk.blocked(tm, option, "beacon", r_b, ground)
-    norm = np.linalg.norm(r_b[:1], axis=-1)
-    _, h, _ = option.stack.evaluate(r_b[:1] / norm[:, None])
-    r_b = r_b * ((norm[0] + h[0]) / norm[0])
-    ref = np.zeros(n, dtype=bool)
-    for j, sel in tm.slices():
-        w = wholes[j]
-        a_, e_ = angles(w, r_b[sel] - w.C_mn[:, 2] * w.observer_radius)
-        ref[sel] = blocked_by_terrain(w, a_, e_, distance=ground[sel])
+    got, ref, _ = beacon_flags(option, tm, up, north, 3e3, wholes.__getitem__)
     assert np.array_equal(got, ref)
     # only what the sky asked for was computed: a small share of the bins and of the far rays
     assert tm.columns._have.mean() < 0.2
