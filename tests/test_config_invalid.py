@@ -1,8 +1,11 @@
 """A generated suite of invalid configurations: each refused before any job with one line naming the key.
 
 Most cases run in process through :func:`lunarnav.study.check.check_study` (what
-``workflow/rules/common.smk`` runs); a sample goes through a real ``snakemake -n``
-(exit status 1, exactly one line on stderr, nothing under results/).
+``workflow/rules/common.smk`` runs). A sample written as YAML text is read as the Snakefile
+reads it, in process (``workflow/rules/yaml_guard.smk``'s loader, Snakemake's own
+``configfile:`` loader, then ``check_study``), and one case per code path by which the
+Snakefile refuses a configuration goes through a real ``snakemake -n`` (exit status 1,
+exactly one line on stderr, nothing under results/): the YAML guard and ``common.smk``.
 
 Cases are generated from the schema itself (every key of a scenario, an IMU mapping, a
 track and ``limits``: wrong type, below and above its range, NaN and infinity) plus the
@@ -19,9 +22,12 @@ from pathlib import Path
 
 import pytest
 import yaml
+from snakemake.common.configfile import load_configfile
+from snakemake.utils import update_config
 
 from lunarnav.study import check as study
 from lunarnav.study import config as C
+from lunarnav.study import yaml_loader
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = C.load_schema()
@@ -461,6 +467,45 @@ SNAKEMAKE_SAMPLE = [
 ]
 
 
+#: One sample per code path by which the Snakefile refuses a configuration, through a real
+#: ``snakemake -n``: the YAML guard (``workflow/rules/yaml_guard.smk``: nested deeper than the
+#: loader reads) and ``workflow/rules/common.smk`` (``check_study``: a name that would escape
+#: results/, the hostile case of the rest). Every other sample takes one of these two paths and
+#: differs only in what the loaders and ``check_study`` make of its text, which
+#: :func:`test_the_snakefile_refuses_the_yaml_text_in_one_line` asserts in process.
+THROUGH_SNAKEMAKE = ("deep", "inline escape")
+
+#: The Snakefile's schema (``workflow/rules/common.smk``: SCHEMA).
+SNAKEFILE_SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
+
+
+def _read_as_the_snakefile_does(path):
+    """config/config.yaml as the Snakefile reads it before any job, in process.
+
+    ``yaml_guard.smk`` (:func:`lunarnav.study.yaml_loader.load_yaml`), then ``configfile:``
+    (Snakemake's ``load_configfile`` merged into the empty config with ``update_config``, as
+    ``Workflow.configfile`` does), then ``common.smk``'s ``check_study`` against the schema.
+    Each of them refuses with a ``ValueError`` whose text the Snakefile writes to stderr as
+    it is before ``sys.exit(1)``.
+    """
+    yaml_loader.load_yaml(path)
+    config = {}
+    update_config(config, load_configfile(path))
+    return study.check_study(config, SNAKEFILE_SCHEMA)
+
+
+@pytest.mark.parametrize("label, text", SNAKEMAKE_SAMPLE, ids=[s[0] for s in SNAKEMAKE_SAMPLE])
+def test_the_snakefile_refuses_the_yaml_text_in_one_line(tmp_path, monkeypatch, label, text):
+    (tmp_path / "config").mkdir()
+    (tmp_path / "config" / "config.yaml").write_text(text)
+    monkeypatch.chdir(tmp_path)  # the Snakefile reads the path relative to the working directory
+    with pytest.raises(ValueError) as err:
+        _read_as_the_snakefile_does("config/config.yaml")
+    said = str(err.value)
+    assert "\n" not in said and said.strip() == said and said, said
+    assert said.startswith("config"), said
+
+
 def _workdir(path, text):
     (path / "workflow").symlink_to(ROOT / "workflow")
     (path / "Snakefile").symlink_to(ROOT / "Snakefile")
@@ -470,7 +515,11 @@ def _workdir(path, text):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("label, text", SNAKEMAKE_SAMPLE, ids=[s[0] for s in SNAKEMAKE_SAMPLE])
+@pytest.mark.parametrize(
+    "label, text",
+    [s for s in SNAKEMAKE_SAMPLE if s[0] in THROUGH_SNAKEMAKE],
+    ids=[s[0] for s in SNAKEMAKE_SAMPLE if s[0] in THROUGH_SNAKEMAKE],
+)
 def test_snakemake_refuses_with_one_line(tmp_path, label, text):
     work = _workdir(tmp_path, text)
     proc = subprocess.run(
