@@ -264,23 +264,35 @@ def test_a_value_that_passes_planning_passes_the_engine():
         rover._every(2.5, 1.0, "sun")  # the job-time failure the planning check now holds
 
 
+#: Whole lines ``workflow/rules/common.smk`` writes for two engine rules (``check_study``'s
+#: text, then ``sys.exit(1)``).
+WHOLE_LINES = [
+    pytest.param(
+        _case(architectures=["imu", "imu+sun"], rover={"sun_interval_s": 2.5}),
+        "config.aiding.cases.c.rover.sun_interval_s: must be a multiple of the IMU step 1 s, got 2.5",
+        id="sun interval",
+    ),
+    pytest.param(
+        _with(tracks={"trav": {**_TRAVERSE, "drape": {"sha256sums": "no/such/SHA256SUMS"}}})
+        | {"scenarios": {"s": {**BASE["scenarios"]["s"], "tracks": ["trav"]}}},
+        "config.tracks.trav.drape.sha256sums: must be an existing SHA256SUMS file, got 'no/such/SHA256SUMS'",
+        id="drape sha256sums",
+    ),
+]
+
+
+@pytest.mark.parametrize("cfg, line", WHOLE_LINES)
+def test_the_refusal_is_the_whole_line_the_snakefile_writes(cfg, line):
+    with pytest.raises(ValueError) as err:
+        study.check_study(cfg)
+    assert str(err.value) == line
+
+
+# Through a real ``snakemake -n``: the one that reads a path relative to the working
+# directory (the sun interval takes the same path through common.smk, checked above in
+# process; tests/test_config_invalid.py runs the other refusals through Snakemake).
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "cfg, line",
-    [
-        (
-            _case(architectures=["imu", "imu+sun"], rover={"sun_interval_s": 2.5}),
-            "config.aiding.cases.c.rover.sun_interval_s: must be a multiple of the IMU step 1 s, got 2.5",
-        ),
-        (
-            _with(tracks={"trav": {**_TRAVERSE, "drape": {"sha256sums": "no/such/SHA256SUMS"}}})
-            | {"scenarios": {"s": {**BASE["scenarios"]["s"], "tracks": ["trav"]}}},
-            "config.tracks.trav.drape.sha256sums: must be an existing SHA256SUMS file, "
-            "got 'no/such/SHA256SUMS'",
-        ),
-    ],
-    ids=["sun interval", "drape sha256sums"],
-)
+@pytest.mark.parametrize("cfg, line", [p for p in WHOLE_LINES if p.id == "drape sha256sums"])
 def test_snakemake_refuses_a_bad_value_before_any_job(tmp_path, cfg, line):
     (tmp_path / "workflow").symlink_to(ROOT / "workflow")
     (tmp_path / "Snakefile").symlink_to(ROOT / "Snakefile")

@@ -20,6 +20,7 @@ from conftest import ROOT, TINY, make_workdir, planned_outputs, snakemake  # noq
 
 from lunarnav.core import paper
 from lunarnav.io import netcdf
+from lunarnav.study.check import check_study
 
 
 def test_all_outputs_and_logs_exist(study):
@@ -168,14 +169,13 @@ def test_bad_config_fails_fast_with_one_line(tmp_path):
         "config.scenarios.tiny.histories: must be an integer in [1, 1000000], got 0"
     ]  # one line, no traceback
     assert not (work / "results").exists()  # stopped before any job
+    # a misspelt track: the same path through common.smk (check_study's one line), in process
     config["scenarios"]["tiny"]["histories"] = 2
     config["scenarios"]["tiny"]["tracks"] = ["circle", "strait"]
-    (work / "config" / "config.yaml").write_text(yaml.safe_dump(config))
-    proc = snakemake(work, "--cores", "2", check=False)
-    assert proc.returncode != 0
-    lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("config.scenarios.tiny.tracks[1]: unknown track 'strait'")
-    assert not (work / "results").exists()
+    with pytest.raises(ValueError) as err:
+        check_study(config)
+    assert "\n" not in str(err.value)
+    assert str(err.value).startswith("config.scenarios.tiny.tracks[1]: unknown track 'strait'")
 
 
 @pytest.mark.slow
