@@ -206,5 +206,5 @@ def test_ci_runs_the_readme_commands():
         for ln in ci.splitlines()
         if ln.strip() and not ln.startswith("#")
     ]
-    assert test_cmd in commands  # then the linters (ruff, snakemake --lint, snakefmt)
+    assert test_cmd in commands  # then ruff and lint-imports (test_lint_and_snakefmt: the rest)
     assert any(c.startswith(".venv/bin/ruff check") for c in commands[commands.index(test_cmd) :])
