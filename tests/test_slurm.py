@@ -289,11 +289,36 @@ def cluster():
 
 
 @pytest.fixture(scope="module")
-def local_cube(tmp_path_factory):
-    """The cube of the local run (only the cube is compared: the sweep is not run here)."""
+def local_run(tmp_path_factory):
+    """The local run's working directory (only the cube: the sweep is not run here)."""
     work = make_workdir(tmp_path_factory.mktemp("local"))
     run(work, "--cores", "2", CUBE)
-    return cube_bytes(work / CUBE)
+    return work
+
+
+@pytest.fixture(scope="module")
+def local_cube(local_run):
+    """The cube of the local run, the reference of the cluster's."""
+    return cube_bytes(local_run / CUBE)
+
+
+#: The track's truth and noise files, which the failure and the resume tests build locally
+#: (they are not what those tests show): copied from the local run instead of built again.
+LOCAL_INPUTS = ("results/tracks/tiny/circle.nc", "results/noise/tiny/circle.nc")
+
+
+def make_workdir_with_inputs(path, local):
+    """:func:`make_workdir` holding the local run's :data:`LOCAL_INPUTS` and its Snakemake
+    records (``.snakemake/metadata``: the same rules, params and code), so that Snakemake
+    plans only the propagate jobs and the cube after them, as after a local run of the two
+    files there (the same config: the same files). One local Snakemake run of two jobs less
+    in each test."""
+    work = make_workdir(path)
+    for rel in LOCAL_INPUTS:
+        (work / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(local / rel, work / rel)  # with its modification time
+    shutil.copytree(local / ".snakemake" / "metadata", work / ".snakemake" / "metadata")
+    return work
 
 
 @pytest.fixture(scope="module")
@@ -322,22 +347,23 @@ def test_sweep_points_and_batches_are_separate_cluster_jobs(cluster_run, cluster
     assert every <= cluster.submitted_ids()  # and slurmctld accepted each of them
 
 
-def test_failed_cluster_job_fails_the_run_naming_its_log(cluster, tmp_path):
+def test_failed_cluster_job_fails_the_run_naming_its_log(cluster, local_run, tmp_path):
     # A damaged input, not an injected fault: the truth file of the track is built locally,
     # then its latitude is shifted by 0.01 deg (300 m) in place. Snakemake does not rebuild it
     # (it is newer than its inputs), so each propagate job's check that the truth file holds
     # the track it rebuilds from its params (products.check_truth_file) fails on the node.
     import netCDF4
 
-    work = make_workdir(tmp_path)
+    # the truth and the noise (it does not read the truth file) of the local run: on the
+    # cluster only the propagate jobs
+    work = make_workdir_with_inputs(tmp_path, local_run)
     truth = "results/tracks/tiny/circle.nc"
-    # the noise too (it does not read the truth file): on the cluster only the propagate jobs
-    run(work, "--cores", "2", truth, "results/noise/tiny/circle.nc")
     with netCDF4.Dataset(work / truth, "a") as nc:
         nc["latitude"][:] = nc["latitude"][:] + 0.01
     proc = run(work, *CLUSTER_ARGS, CUBE, env=cluster.env, check=False)
     assert proc.returncode != 0
     out = proc.stdout
+    assert set(slurm_job_ids(work)) == {"propagate"}, out[-3000:]  # the damaged truth not rebuilt
     job_logs = sorted((work / ".snakemake" / "slurm_logs" / "rule_propagate").rglob("*.log"))
     assert job_logs, out[-3000:]
     # the message names the failed job's SLURM log and the rule's own log
@@ -352,11 +378,10 @@ def test_failed_cluster_job_fails_the_run_naming_its_log(cluster, tmp_path):
     assert not (work / CUBE).exists()
 
 
-def test_resume_after_cancelled_cluster_job(cluster, local_cube, tmp_path):
-    work = make_workdir(tmp_path)
-    # truth and noise locally (they are not what is tested here): the cluster run is then
-    # the two propagate jobs and the cube
-    run(work, "--cores", "2", "results/tracks/tiny/circle.nc", "results/noise/tiny/circle.nc")
+def test_resume_after_cancelled_cluster_job(cluster, local_run, local_cube, tmp_path):
+    # truth and noise of the local run (they are not what is tested here): the cluster run is
+    # then the two propagate jobs and the cube
+    work = make_workdir_with_inputs(tmp_path, local_run)
     proc = run(work, *CLUSTER_ARGS, CUBE, env=cluster.env, background=True)
     cancelled = None
     t_end = time.monotonic() + 120
@@ -385,6 +410,7 @@ def test_resume_after_cancelled_cluster_job(cluster, local_cube, tmp_path):
     again = run(work, *CLUSTER_ARGS, CUBE, env=cluster.env)
     assert "Nothing to be done" not in again.stdout
     assert cube_bytes(work / CUBE) == local_cube
+    assert set(slurm_job_ids(work)) == {"propagate", "cube"}  # the truth and noise not rebuilt
 
 
 def test_preflight_without_accounting_says_what_to_add_and_the_run_stops_with_it(cluster, tmp_path):
