@@ -1,7 +1,7 @@
 """The workflow on a real single-node SLURM cluster (slurmctld + slurmd + munged on this host).
 
-Run by ``.ci/run`` next to the README's test command (in the background while the suite
-runs), in a venv of its own with the ``[slurm]`` extra (``snakemake-executor-plugin-slurm``),
+Run by ``.ci/run`` after the README's test command, in the suite's venv with the ``[slurm]``
+extra (``snakemake-executor-plugin-slurm``) added only then,
 when it is root and apt-get could install the Debian packages ``slurm-wlm`` and ``munge``::
 
     LUNARNAV_SLURM_TEST=1 <venv>/bin/python -m pytest -q tests/test_slurm.py
@@ -55,7 +55,7 @@ ENV_FLAG = "LUNARNAV_SLURM_TEST"
 def _skip_reason():
     if os.environ.get(ENV_FLAG) != "1":
         return (
-            f"{ENV_FLAG}=1 not set: the SLURM cluster test runs from .ci/run (next to the suite) with "
+            f"{ENV_FLAG}=1 not set: the SLURM cluster test runs from .ci/run (after the suite) with "
             "the [slurm] extra (as root, with slurm-wlm and munge installed)"
         )
     if importlib.util.find_spec("snakemake_executor_plugin_slurm") is None:
