@@ -48,7 +48,16 @@ import numpy as np
 from lunarnav.core.constants import R_EARTH, R_MOON, R_SUN
 from lunarnav.core.errors import ConfigError
 from lunarnav.core.jit import njit
-from lunarnav.terrain.farfield import FAR_SPACING, R_NEAR, FarRays, combine, moved, near_ranges, near_rays
+from lunarnav.terrain.farfield import (
+    FAR_SPACING,
+    R_NEAR,
+    FarRays,
+    combine,
+    moved,
+    near_columns,
+    near_ranges,
+    near_rays,
+)
 from lunarnav.terrain.grid import lat_lon
 from lunarnav.terrain.height_bound import height_blocks, ray_bounds
 from lunarnav.terrain.horizon import N_AZIMUTH, HorizonMask, azimuth_bins
@@ -300,6 +309,15 @@ class _Columns:
         self._window = [None] * len(sites)
         self._ranges = [None] * len(sites)  # the near range samples (views of one grid)
         self._scratch = {}  # near rays of the current query {j: (bins, elevation, reach)}, then dropped
+        # the same of ensure_near_pairs: (row of (j, bin) or -1 (n_masks, n_az), elevation, reach)
+        self._batch = None
+        # the masks' frames and observers stacked for the batched kernels
+        self._up = np.ascontiguousarray([s[2][:, 2] for s in sites], dtype=float).reshape(-1, 3)
+        self._east = np.ascontiguousarray([s[2][:, 0] for s in sites], dtype=float).reshape(-1, 3)
+        self._north = np.ascontiguousarray([s[2][:, 1] for s in sites], dtype=float).reshape(-1, 3)
+        self._H0 = R_MOON + np.asarray(heights, dtype=float) + option.height
+        self._nr = np.array([self.n_near(j) for j in range(len(sites))], dtype=np.int64)
+        self._full = np.array([s[3] < 0 for s in sites], dtype=bool)
         self.sources = option.stack.describe()
         self.far_bound = np.full((len(sites), n_az), np.nan)  # far_bounds (NaN: not asked yet)
         self._rays = [None] * len(anchors)  # per anchor: its rays' height_bound.ray_bounds
@@ -318,6 +336,9 @@ class _Columns:
             and np.array_equal(kept[0][np.minimum(pos, len(kept[0]) - 1)], cols)
         ):
             el, reach = kept[1][pos], kept[2][pos]  # the rays ensure_near_many has just computed
+        elif self._batch is not None and np.all(self._batch[0][j, cols] >= 0):
+            rows = self._batch[0][j, cols]  # those ensure_near_pairs has just computed
+            el, reach = self._batch[1][rows, : len(rng)], self._batch[2][rows]
         else:
             el, reach = near_rays(o.stack, C, R_MOON + self.heights[j] + o.height, az, rng)
         return HorizonMask(lat, lon, o.height, self.heights[j], C, az, rng, el, reach, self.sources)
@@ -430,6 +451,44 @@ class _Columns:
                     self.near_profiles[j][int(c)] = (row, int(r))
                     if full:
                         self.profiles[j][int(c)] = (row, int(r))
+
+    def ensure_near_pairs(self, jj, bins):
+        """:meth:`ensure_near_many` (no profiles) of the pairs (mask ``jj[i]``, bin ``bins[i]``), all at once.
+
+        The columns not kept yet are computed in one call of
+        :func:`lunarnav.terrain.farfield.near_columns`, each the ray
+        :meth:`ensure_near_many` computes for it, bit for bit (the same per-ray arithmetic).
+        """
+        need = np.zeros(self._have_near.shape, dtype=bool)
+        need[jj, bins] = True
+        need &= ~self._have_near
+        j, b = np.nonzero(need)
+        self._batch = None
+        if not len(j):
+            return
+        el, reach = near_columns(
+            self.option.stack,
+            self._up[j],
+            self._east[j],
+            self._north[j],
+            self._H0[j],
+            self.azimuth[b],
+            self._nr[j],
+        )
+        h = el[np.arange(len(j)), np.maximum(reach - 1, 0)]
+        self.near_horizon[j, b] = h
+        self._have_near[j, b] = True
+        rows = np.full(self._have_near.shape, -1, dtype=np.int64)
+        rows[j, b] = np.arange(len(j))
+        self._batch = (rows, el, reach)
+        full = self._full[j]
+        self.horizon[j[full], b[full]] = h[full]
+        self._have[j[full], b[full]] = True
+
+    def _drop(self):
+        """Drop the near rays kept for the query (:meth:`ensure_near_many`, :meth:`ensure_near_pairs`)."""
+        self._scratch.clear()
+        self._batch = None
 
     def far_bounds(self, asked):
         """Upper bounds [rad] of the far fields' contribution to the horizons at the bins ``asked``
@@ -595,7 +654,7 @@ class MaskPoint:
             ensure({self._j: np.concatenate([i0[part], i1[part]])}, profile=True)
             e0[part] = _profile_at(profiles[self._j], i0[part], kk[part])
             e1[part] = _profile_at(profiles[self._j], i1[part], kk[part])
-        self._cols._scratch.clear()
+        self._cols._drop()
         return np.where(k >= 0, (1.0 - w) * e0 + w * e1, -math.pi / 2)
 
 
@@ -721,7 +780,7 @@ def blocked(tm: TrackMasks, option: TerrainOption, kind, r_src_m, ground_distanc
                 high[~low] = top[far][~low] >= (1.0 - wf[~low]) * hb0 + wf[~low] * hb1
             out[sel][far] = low
             known[far] = low | high
-        cols._scratch.clear()
+        cols._drop()
         keep = ~known
         if keep.any():
             out[sel][keep] = blocked_by_terrain(
@@ -753,7 +812,7 @@ def _below_horizon(tm, azimuth, elevation, disc, radius):
     # the near fields first: below their skyline a source is below the whole mask's (never
     # lower, and (1 - w) a + w b rounds monotonically in a and b), the same flag bit for bit
     cols = tm.columns
-    cols.ensure_near_many({j: np.concatenate([i0[sel], i1[sel]]) for j, sel in tm.slices()})
+    cols.ensure_near_pairs(np.concatenate([tm.index, tm.index]), np.concatenate([i0, i1]))
     h = cols.near_horizon
     below = top < (1.0 - w) * h[tm.index, i0] + w * h[tm.index, i1]
     # above the far terrain's bound and the near skyline a source is above the whole mask
@@ -779,7 +838,7 @@ def _below_horizon(tm, azimuth, elevation, disc, radius):
             if rest[sel].any()
         }
     )
-    cols._scratch.clear()
+    cols._drop()
     h = cols.horizon
     below[rest] = (
         top[rest] < (1.0 - w[rest]) * h[tm.index[rest], i0[rest]] + w[rest] * h[tm.index[rest], i1[rest]]

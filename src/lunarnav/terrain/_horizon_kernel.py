@@ -40,13 +40,102 @@ def horizon_bands(u0, east, north, observer_radius, azimuth, ranges, reset, kind
     n_r = ranges.shape[0]
     out = np.full((n_az, n_r), np.nan)
     reach = np.zeros(n_az, dtype=np.int64)
-    # the central angle's cosine and sine per range sample, the same for every ray
+    cos_th, sin_th = _central(ranges)
+    for a in range(n_az):
+        _ray(
+            out,
+            reach,
+            a,
+            u0,
+            east,
+            north,
+            observer_radius,
+            azimuth[a],
+            cos_th,
+            sin_th,
+            n_r,
+            reset,
+            kinds,
+            par,
+            shape,
+            data,
+        )
+    return out, reach
+
+
+@njit(cache=True)
+def horizon_columns(up, east, north, observer_radius, azimuth, n_r, ranges, kinds, par, shape, data):
+    """:func:`horizon_rays` of many observers at once, one ray (column) each, in one call.
+
+    Column c is the ray along ``azimuth[c]`` from the observer at ``observer_radius[c] * up[c]``
+    (its frame's ``east[c]``, ``north[c]``) over the first ``n_r[c]`` samples of ``ranges``:
+    row c of the result is, over those samples, the row :func:`horizon_rays` gives that
+    observer for that azimuth, bit for bit (the same per-ray arithmetic, :func:`_ray`), NaN
+    beyond them (the sky's near fields, :meth:`lunarnav.sky.terrain_masks._Columns.ensure_near_pairs`).
+    """
+    n_c = azimuth.shape[0]
+    m = 1
+    for c in range(n_c):
+        m = max(m, n_r[c])
+    out = np.full((n_c, m), np.nan)
+    reach = np.zeros(n_c, dtype=np.int64)
+    cos_th, sin_th = _central(ranges[:m])
+    no_reset = np.zeros(m, dtype=np.bool_)
+    for c in range(n_c):
+        _ray(
+            out,
+            reach,
+            c,
+            up[c],
+            east[c],
+            north[c],
+            observer_radius[c],
+            azimuth[c],
+            cos_th,
+            sin_th,
+            n_r[c],
+            no_reset,
+            kinds,
+            par,
+            shape,
+            data,
+        )
+    return out, reach
+
+
+@njit(cache=True)
+def _central(ranges):
+    """The central angle's cosine and sine per range sample (the same for every ray)."""
+    n_r = ranges.shape[0]
     cos_th = np.empty(n_r)
     sin_th = np.empty(n_r)
     for k in range(n_r):
         th = ranges[k] / R_MOON
         cos_th[k] = math.cos(th)
         sin_th[k] = math.sin(th)
+    return cos_th, sin_th
+
+
+@njit(cache=True)
+def _ray(
+    out,
+    reach,
+    a,
+    u0,
+    east,
+    north,
+    observer_radius,
+    azimuth,
+    cos_th,
+    sin_th,
+    n_r,
+    reset,
+    kinds,
+    par,
+    shape,
+    data,
+):
+    """One ray of :func:`horizon_bands` into ``out[a, :n_r]``, ``reach[a]`` (its samples' running maximum)."""
     # the first (finest) source's numbers in locals: the compiler cannot hoist their loads out
     # of the loops past the stores to ``out`` (it cannot prove the arrays apart)
     kind0 = kinds[0]
@@ -55,47 +144,45 @@ def horizon_bands(u0, east, north, observer_radius, azimuth, ranges, reset, kind
     blend0, wraps0 = par[0, 6], par[0, 7] > 0.5
     cx0, cy0, cz0, cr0 = par[0, 8], par[0, 9], par[0, 10], par[0, 11]
     ny0, nx0, off0 = shape[0, 0], shape[0, 1], shape[0, 2]
-    for a in range(n_az):
-        ca = math.cos(azimuth[a])
-        sa = math.sin(azimuth[a])
-        d0 = ca * north[0] + sa * east[0]
-        d1 = ca * north[1] + sa * east[1]
-        d2 = ca * north[2] + sa * east[2]
-        run = -0.5 * math.pi
-        below = -math.inf  # tan(run) less the margin: no sample is skipped
-        for k in range(n_r):
-            if reset[k]:
-                run = -0.5 * math.pi
-                below = -math.inf
-            c = cos_th[k]
-            s = sin_th[k]
-            ux = c * u0[0] + s * d0
-            uy = c * u0[1] + s * d1
-            uz = c * u0[2] + s * d2
-            # stack_height's own first step: where the first source answers alone (weight 1)
-            # its answer is 0 + h; elsewhere the whole stack is asked
-            alone = False
-            if ux * cx0 + uy * cy0 + uz * cz0 >= cr0:
-                q1, q2 = project_q(kind0, rad0, c00, s00, ux, uy, uz)
-                fx, fy = indices_at(kind0, q1, q2, q10, q20, dq10, dq20)
-                cov, h, w = height_at(fx, fy, ny0, nx0, off0, blend0, wraps0, data)
-                alone = cov and w == 1.0
-                h = 0.0 + h
-            if not alone:
-                cov, h = stack_height(ux, uy, uz, kinds, par, shape, data)
-            if not cov:
-                break
-            r = R_MOON + h
-            y = r * c - observer_radius
-            x = r * s
-            if y >= below * x:  # else provably atan2(y, x) < run: the running maximum stays
-                el = math.atan2(y, x)
-                if el > run:
-                    run = el
-                    below = _below(run)
-            out[a, k] = run
-            reach[a] = k + 1
-    return out, reach
+    ca = math.cos(azimuth)
+    sa = math.sin(azimuth)
+    d0 = ca * north[0] + sa * east[0]
+    d1 = ca * north[1] + sa * east[1]
+    d2 = ca * north[2] + sa * east[2]
+    run = -0.5 * math.pi
+    below = -math.inf  # tan(run) less the margin: no sample is skipped
+    for k in range(n_r):
+        if reset[k]:
+            run = -0.5 * math.pi
+            below = -math.inf
+        c = cos_th[k]
+        s = sin_th[k]
+        ux = c * u0[0] + s * d0
+        uy = c * u0[1] + s * d1
+        uz = c * u0[2] + s * d2
+        # stack_height's own first step: where the first source answers alone (weight 1)
+        # its answer is 0 + h; elsewhere the whole stack is asked
+        alone = False
+        if ux * cx0 + uy * cy0 + uz * cz0 >= cr0:
+            q1, q2 = project_q(kind0, rad0, c00, s00, ux, uy, uz)
+            fx, fy = indices_at(kind0, q1, q2, q10, q20, dq10, dq20)
+            cov, h, w = height_at(fx, fy, ny0, nx0, off0, blend0, wraps0, data)
+            alone = cov and w == 1.0
+            h = 0.0 + h
+        if not alone:
+            cov, h = stack_height(ux, uy, uz, kinds, par, shape, data)
+        if not cov:
+            break
+        r = R_MOON + h
+        y = r * c - observer_radius
+        x = r * s
+        if y >= below * x:  # else provably atan2(y, x) < run: the running maximum stays
+            el = math.atan2(y, x)
+            if el > run:
+                run = el
+                below = _below(run)
+        out[a, k] = run
+        reach[a] = k + 1
 
 
 #: Skip margin of :func:`horizon_bands` on ``tan(run)`` (relative to ``1 + |tan(run)|``) and the

@@ -56,7 +56,7 @@ import numpy as np
 
 from lunarnav.core import frames
 from lunarnav.core.constants import R_MOON
-from lunarnav.terrain._horizon_kernel import horizon_bands, merge_far
+from lunarnav.terrain._horizon_kernel import horizon_bands, horizon_columns, merge_far
 from lunarnav.terrain.horizon import HorizonMask, range_grid
 
 __all__ = [
@@ -67,6 +67,7 @@ __all__ = [
     "combine",
     "moved",
     "near_rays",
+    "near_columns",
     "azimuth_shift",
     "R_NEAR",
     "FAR_SPACING",
@@ -130,6 +131,26 @@ def near_rays(stack, C, H0, az, rng):
         az,
         np.ascontiguousarray(rng),
         np.zeros(len(rng), dtype=np.bool_),
+        *stack.packed,
+    )
+
+
+def near_columns(stack, up, east, north, H0, az, n_r):
+    """:func:`near_rays` of many observers, one ray each, in one compiled call: elevation, reach.
+
+    Ray c: along ``az[c]`` [rad] from the observer at ``H0[c]`` [m] on ``up[c]`` (its frame's
+    ``east[c]``, ``north[c]``; each (n, 3)) over the first ``n_r[c]`` samples of
+    :func:`near_ranges`' grid. Row c of the elevation is, over those samples, the row
+    :func:`near_rays` gives, bit for bit (the same kernel's per-ray arithmetic), NaN beyond.
+    """
+    return horizon_columns(
+        np.ascontiguousarray(up),
+        np.ascontiguousarray(east),
+        np.ascontiguousarray(north),
+        np.ascontiguousarray(H0, dtype=float),
+        np.ascontiguousarray(az, dtype=float),
+        np.ascontiguousarray(n_r, dtype=np.int64),
+        np.ascontiguousarray(range_grid(stack)),
         *stack.packed,
     )
 
