@@ -156,17 +156,27 @@ def parallax_window(far, C, observer):
     Returns ``g`` (n_rays,) [rad], ``shift`` [rad] (``inf``: no bound) and ``gap`` [rad], the
     largest step between neighbouring g_r.
     """
+    g, shift, gap = parallax_windows(far, np.asarray(C, float)[None], np.asarray(observer, float)[None])
+    return g[0], float(shift[0]), float(gap[0])
+
+
+def parallax_windows(far, C, observer):
+    """:func:`parallax_window` of several observers ``observer`` (m, 3) in frames ``C`` (m, 3, 3) of one
+    anchor at once: ``g`` (m, n_rays), ``shift`` (m,), ``gap`` (m,), each the same numbers as alone."""
     dirs = np.cos(far.azimuth)[:, None] * far.C_mn[:, 1] + np.sin(far.azimuth)[:, None] * far.C_mn[:, 0]
     e = dirs @ C
-    g = np.mod(np.arctan2(e[:, 0], e[:, 1]), 2.0 * math.pi)
-    gs = np.sort(g)
-    gap = max(float(np.max(np.diff(gs))), float(gs[0] + 2.0 * math.pi - gs[-1]))
-    tau = math.acos(min(max(float(C[:, 2] @ far.C_mn[:, 2]), -1.0), 1.0))
+    g = np.mod(np.arctan2(e[..., 0], e[..., 1]), 2.0 * math.pi)
+    gs = np.sort(g, axis=-1)
+    gap = np.maximum(np.max(np.diff(gs, axis=-1), axis=-1), gs[:, 0] + 2.0 * math.pi - gs[:, -1])
     rho = (R_MOON - RELIEF_LOW) * math.sin(far.r_near / R_MOON)
-    height = abs(float(np.linalg.norm(observer)) - R_MOON) + abs(far.H0 - R_MOON)
-    k = (RELIEF_SPAN + height) / rho + math.tan(0.5 * far.range[-1] / R_MOON)
-    x = k * math.tan(tau) + float(np.linalg.norm(observer - far.observer)) / (rho * math.cos(tau))
-    return g, (math.asin(x) if x < 0.7 else math.inf), gap
+    shift = np.empty(len(C))
+    for m in range(len(C)):
+        tau = math.acos(min(max(float(C[m, :, 2] @ far.C_mn[:, 2]), -1.0), 1.0))
+        height = abs(float(np.linalg.norm(observer[m])) - R_MOON) + abs(far.H0 - R_MOON)
+        k = (RELIEF_SPAN + height) / rho + math.tan(0.5 * far.range[-1] / R_MOON)
+        x = k * math.tan(tau) + float(np.linalg.norm(observer[m] - far.observer)) / (rho * math.cos(tau))
+        shift[m] = math.asin(x) if x < 0.7 else math.inf
+    return g, shift, gap
 
 
 @njit(cache=True)
@@ -226,6 +236,25 @@ def _missing(g, shift, computed, seen_az, azimuth, slack):
         if computed[r]:
             need[r] = False
     return need
+
+
+@njit(cache=True)
+def _window_max_pairs(g, width, values, row, anchor, azimuth):
+    """:func:`_window_max` of many (mask, bin) pairs: pair p reads ``g[row[p]]``, ``width[row[p]]``
+    and ``values[anchor[p]]`` at ``azimuth[p]`` (the largest value if the width is not below pi)."""
+    n = azimuth.shape[0]
+    out = np.full(n, -0.5 * math.pi)
+    for p in range(n):
+        gr = g[row[p]]
+        vals = values[anchor[p]]
+        wd = width[row[p]]
+        if not (wd < math.pi):  # every ray (np.max of them in far_bounds)
+            out[p] = np.max(vals)
+            continue
+        for r in range(gr.shape[0]):
+            if abs(_signed(gr[r] - azimuth[p])) <= wd and vals[r] > out[p]:
+                out[p] = vals[r]
+    return out
 
 
 @njit(cache=True)
@@ -317,7 +346,8 @@ class _Columns:
         self._north = np.ascontiguousarray([s[2][:, 1] for s in sites], dtype=float).reshape(-1, 3)
         self._H0 = R_MOON + np.asarray(heights, dtype=float) + option.height
         self._nr = np.array([self.n_near(j) for j in range(len(sites))], dtype=np.int64)
-        self._full = np.array([s[3] < 0 for s in sites], dtype=bool)
+        self._anchor = np.array([s[3] for s in sites], dtype=np.int64)
+        self._full = self._anchor < 0
         self.sources = option.stack.describe()
         self.far_bound = np.full((len(sites), n_az), np.nan)  # far_bounds (NaN: not asked yet)
         self._rays = [None] * len(anchors)  # per anchor: its rays' height_bound.ray_bounds
@@ -345,11 +375,23 @@ class _Columns:
 
     def _geometry(self, j):
         if self._window[j] is None:
-            C, a = self.sites[j][2], self.sites[j][3]
-            far = self.anchors[a]
-            obs = (R_MOON + self.heights[j] + self.option.height) * C[:, 2]
-            self._window[j] = (obs, *parallax_window(far, C, obs))
+            self._geometries([j])
         return self._window[j]
+
+    def _geometries(self, js):
+        """:func:`parallax_window` of the masks ``js`` not done yet, those of one anchor at once (kept)."""
+        todo = [j for j in js if self._window[j] is None]
+        groups = {}
+        for j in todo:
+            groups.setdefault(self.sites[j][3], []).append(j)
+        for a, group in groups.items():
+            C = np.stack([self.sites[j][2] for j in group])
+            obs = np.stack(
+                [(R_MOON + self.heights[j] + self.option.height) * self.sites[j][2][:, 2] for j in group]
+            )
+            g, shift, gap = parallax_windows(self.anchors[a], C, obs)
+            for m, j in enumerate(group):
+                self._window[j] = (obs[m], g[m], float(shift[m]), float(gap[m]))
 
     def compute_many(self, need):
         """Columns of several masks, ``need`` {j: bin indices}: {j: (elevation (m, n_r), reach (m,))}.
@@ -522,11 +564,38 @@ class _Columns:
                 self.far_bound[j, cols] = _window_max(g, width, rays, self.azimuth[cols])
         return self.far_bound
 
+    def far_bound_pairs(self, jj, bins):
+        """:meth:`far_bounds` of the pairs (mask ``jj[i]``, bin ``bins[i]``), all at once (one compiled call).
+
+        The same numbers as :meth:`far_bounds` pair by pair: the masks' windows
+        (:func:`parallax_windows`) and their anchors' :meth:`_ray_bound` stacked.
+        """
+        need = np.zeros(self.far_bound.shape, dtype=bool)
+        need[jj, bins] = True
+        need &= np.isnan(self.far_bound)
+        j, b = np.nonzero(need)
+        if not len(j):
+            return self.far_bound
+        anchor = self._anchor[j]
+        none = anchor < 0
+        self.far_bound[j[none], b[none]] = -math.inf
+        j, b, anchor = j[~none], b[~none], anchor[~none]
+        if not len(j):
+            return self.far_bound
+        masks, row = np.unique(j, return_inverse=True)
+        anchors, arow = np.unique(anchor, return_inverse=True)
+        self._geometries(masks.tolist())
+        g = np.stack([self._window[m][1] for m in masks])
+        width = np.array([3.0 * self._window[m][2] + self._window[m][3] + _SLACK for m in masks])
+        values = np.stack([self._ray_bound(int(a)) for a in anchors])
+        self.far_bound[j, b] = _window_max_pairs(g, width, values, row, arow, self.azimuth[b])
+        return self.far_bound
+
     def _ray_bound(self, a):
         """:func:`lunarnav.terrain.height_bound.ray_bounds` of anchor a for all its masks (kept)."""
         if self._rays[a] is None:
             far = self.anchors[a]
-            js = [j for j, s in enumerate(self.sites) if s[3] == a]
+            js = np.flatnonzero(self._anchor == a).tolist()
             H0 = min(R_MOON + self.heights[j] + self.option.height for j in js)
             tau = max(_angle(self.sites[j][2][:, 2], far.C_mn[:, 2]) for j in js) + _TAU_SLACK
             self._rays[a] = ray_bounds(
@@ -819,12 +888,8 @@ def _below_horizon(tm, azimuth, elevation, disc, radius):
     # (merge_far's far values never exceed the band points' elevations seen from the mask's
     # observer, :func:`far_bounds`; the same monotone rounding), not blocked: no far rays
     rest = ~below
-    U = cols.far_bounds(
-        {
-            j: cols._bins(np.concatenate([i0[sel][rest[sel]], i1[sel][rest[sel]]]))
-            for j, sel in tm.slices()
-            if rest[sel].any()
-        }
+    U = cols.far_bound_pairs(
+        np.concatenate([tm.index[rest], tm.index[rest]]), np.concatenate([i0[rest], i1[rest]])
     )
     ir, a0, a1 = tm.index[rest], i0[rest], i1[rest]
     hb0 = np.maximum(h[ir, a0], U[ir, a0])

@@ -42,6 +42,8 @@ OVERSHOOT = 0.3
 #: Slack of the bound: [m] on the heights, [rad] on the angle (its roundings are ~1e-15).
 _SLACK_M = 0.01
 _SLACK_RAD = 1e-9
+#: Slack [rad] of :func:`_ray_bounds`' stop on the roundings of the two elevations it compares (~1e-14).
+_STOP_SLACK = 1e-10
 
 
 @njit(cache=True)
@@ -212,7 +214,16 @@ def height_blocks(stack, centre, reach) -> HeightBlocks:
 def _ray_bounds(up, east, north, n_az, th0, th1, H0, tau, height, centre, radius, slack_m, slack_rad):
     out = np.full(n_az, -0.5 * math.pi)
     step = 2.0 * math.pi / n_az
+    # the blocks come highest first, and the most a block of radius rho can reach from such an
+    # observer at any arc from lo_all on (every block's arcs lie there) grows with rho: once
+    # that is below every ray's bound so far, no block left can raise one (checked every 32)
+    lo_all = max(th0 - tau, 1e-12)
     for b in range(height.shape[0]):
+        if b % 32 == 0:
+            rho = R_MOON + height[b] + slack_m
+            t = max(math.acos(min(rho / H0, 1.0)), lo_all)
+            if math.atan2(rho * math.cos(t) - H0, rho * math.sin(t)) + slack_rad + _STOP_SLACK < out.min():
+                break
         cu = up[0] * centre[b, 0] + up[1] * centre[b, 1] + up[2] * centre[b, 2]
         th = math.acos(min(max(cu, -1.0), 1.0))
         lo_a = max(th - radius[b], th0)
