@@ -217,12 +217,15 @@ def _ray_bounds(up, east, north, n_az, th0, th1, H0, tau, height, centre, radius
     # the blocks come highest first, and the most a block of radius rho can reach from such an
     # observer at any arc from lo_all on (every block's arcs lie there) grows with rho: once
     # that is below every ray's bound so far, no block left can raise one (checked every 32)
+    # (a block whose bound is not above that lowest one raises none either: its rays not sought)
     lo_all = max(th0 - tau, 1e-12)
+    floor = -0.5 * math.pi
     for b in range(height.shape[0]):
         if b % 32 == 0:
+            floor = out.min()
             rho = R_MOON + height[b] + slack_m
             t = max(math.acos(min(rho / H0, 1.0)), lo_all)
-            if math.atan2(rho * math.cos(t) - H0, rho * math.sin(t)) + slack_rad + _STOP_SLACK < out.min():
+            if math.atan2(rho * math.cos(t) - H0, rho * math.sin(t)) + slack_rad + _STOP_SLACK < floor:
                 break
         cu = up[0] * centre[b, 0] + up[1] * centre[b, 1] + up[2] * centre[b, 2]
         th = math.acos(min(max(cu, -1.0), 1.0))
@@ -235,6 +238,8 @@ def _ray_bounds(up, east, north, n_az, th0, th1, H0, tau, height, centre, radius
         hi = hi_a + tau
         t = min(max(math.acos(min(rho / H0, 1.0)), lo), hi)
         e = math.atan2(rho * math.cos(t) - H0, rho * math.sin(t)) + slack_rad
+        if e <= floor:  # every ray's bound is at least floor already
+            continue
         if th <= radius[b] + 1e-9 or math.sin(th) <= math.sin(radius[b]):
             k0, k1 = 0, n_az - 1
         else:
