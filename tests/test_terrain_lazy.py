@@ -112,3 +112,48 @@ def test_blocked_along_the_circle_is_the_whole_masks(stretch):
     # only what the sky asked for was computed: a small share of the bins and of the far rays
     assert tm.columns._have.mean() < 0.2
     assert np.mean([a.n for a in tm.columns.anchors]) < 0.8 * tm.columns.n_az
+
+
+def test_batched_columns_are_the_per_mask_ones(stretch):
+    """The sky's batched calls (every (mask, bin) pair at once) against the per-mask path.
+
+    ``ensure_near_pairs`` casts all pairs' near rays in one compiled call, ``far_bound_pairs``
+    reads all pairs' windows in one, ``parallax_windows`` takes an anchor's masks together:
+    each number must be the one the mask alone gets (the same per-ray arithmetic), on random
+    pairs of the circle, bins repeated and out of order.
+    """
+    option, track, C = stretch
+    batched = tmk.track_masks(option, track, C).columns
+    alone = tmk.track_masks(option, track, C).columns
+    rng = np.random.default_rng(2027)
+    n = len(batched.sites)
+    jj = rng.integers(0, n, 400)
+    bins = rng.integers(0, batched.n_az, 400)
+    batched.ensure_near_pairs(jj, bins)
+    for j in np.unique(jj):
+        cols = bins[jj == j]
+        alone.ensure_near_many({int(j): cols})
+        near = ff.near_field(
+            option.stack,
+            *alone.sites[j][:2],
+            option.height,
+            alone.sites[j][4],
+            C_mn=alone.sites[j][2],
+            columns=np.unique(cols),
+        )
+        el, reach = (
+            batched._near(int(j), np.unique(cols)).elevation,
+            batched._near(int(j), np.unique(cols)).reach,
+        )
+        assert np.array_equal(el, near.elevation, equal_nan=True) and np.array_equal(reach, near.reach)
+    assert np.array_equal(batched.near_horizon, alone.near_horizon, equal_nan=True)
+    assert np.array_equal(batched._have_near, alone._have_near)
+    U = batched.far_bound_pairs(jj, bins)
+    V = alone.far_bounds({int(j): np.unique(bins[jj == j]) for j in np.unique(jj)})
+    assert np.isfinite(U[jj, bins]).all()
+    assert np.array_equal(U, V, equal_nan=True)
+    batched._geometries(list(range(n)))  # the masks not in the pairs, an anchor's together
+    for j in range(n):
+        obs, g, shift, gap = batched._geometry(j)
+        one = tmk.parallax_window(alone.anchors[alone.sites[j][3]], alone.sites[j][2], obs)
+        assert np.array_equal(g, one[0]) and (shift, gap) == one[1:]
