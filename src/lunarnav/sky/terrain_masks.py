@@ -48,7 +48,16 @@ import numpy as np
 from lunarnav.core.constants import R_EARTH, R_MOON, R_SUN
 from lunarnav.core.errors import ConfigError
 from lunarnav.core.jit import njit
-from lunarnav.terrain.farfield import FAR_SPACING, R_NEAR, FarRays, combine, moved, near_ranges, near_rays
+from lunarnav.terrain.farfield import (
+    FAR_SPACING,
+    R_NEAR,
+    FarRays,
+    combine,
+    moved,
+    near_columns,
+    near_ranges,
+    near_rays,
+)
 from lunarnav.terrain.grid import lat_lon
 from lunarnav.terrain.height_bound import height_blocks, ray_bounds
 from lunarnav.terrain.horizon import N_AZIMUTH, HorizonMask, azimuth_bins
@@ -147,17 +156,27 @@ def parallax_window(far, C, observer):
     Returns ``g`` (n_rays,) [rad], ``shift`` [rad] (``inf``: no bound) and ``gap`` [rad], the
     largest step between neighbouring g_r.
     """
+    g, shift, gap = parallax_windows(far, np.asarray(C, float)[None], np.asarray(observer, float)[None])
+    return g[0], float(shift[0]), float(gap[0])
+
+
+def parallax_windows(far, C, observer):
+    """:func:`parallax_window` of several observers ``observer`` (m, 3) in frames ``C`` (m, 3, 3) of one
+    anchor at once: ``g`` (m, n_rays), ``shift`` (m,), ``gap`` (m,), each the same numbers as alone."""
     dirs = np.cos(far.azimuth)[:, None] * far.C_mn[:, 1] + np.sin(far.azimuth)[:, None] * far.C_mn[:, 0]
     e = dirs @ C
-    g = np.mod(np.arctan2(e[:, 0], e[:, 1]), 2.0 * math.pi)
-    gs = np.sort(g)
-    gap = max(float(np.max(np.diff(gs))), float(gs[0] + 2.0 * math.pi - gs[-1]))
-    tau = math.acos(min(max(float(C[:, 2] @ far.C_mn[:, 2]), -1.0), 1.0))
+    g = np.mod(np.arctan2(e[..., 0], e[..., 1]), 2.0 * math.pi)
+    gs = np.sort(g, axis=-1)
+    gap = np.maximum(np.max(np.diff(gs, axis=-1), axis=-1), gs[:, 0] + 2.0 * math.pi - gs[:, -1])
     rho = (R_MOON - RELIEF_LOW) * math.sin(far.r_near / R_MOON)
-    height = abs(float(np.linalg.norm(observer)) - R_MOON) + abs(far.H0 - R_MOON)
-    k = (RELIEF_SPAN + height) / rho + math.tan(0.5 * far.range[-1] / R_MOON)
-    x = k * math.tan(tau) + float(np.linalg.norm(observer - far.observer)) / (rho * math.cos(tau))
-    return g, (math.asin(x) if x < 0.7 else math.inf), gap
+    shift = np.empty(len(C))
+    for m in range(len(C)):
+        tau = math.acos(min(max(float(C[m, :, 2] @ far.C_mn[:, 2]), -1.0), 1.0))
+        height = abs(float(np.linalg.norm(observer[m])) - R_MOON) + abs(far.H0 - R_MOON)
+        k = (RELIEF_SPAN + height) / rho + math.tan(0.5 * far.range[-1] / R_MOON)
+        x = k * math.tan(tau) + float(np.linalg.norm(observer[m] - far.observer)) / (rho * math.cos(tau))
+        shift[m] = math.asin(x) if x < 0.7 else math.inf
+    return g, shift, gap
 
 
 @njit(cache=True)
@@ -217,6 +236,25 @@ def _missing(g, shift, computed, seen_az, azimuth, slack):
         if computed[r]:
             need[r] = False
     return need
+
+
+@njit(cache=True)
+def _window_max_pairs(g, width, values, row, anchor, azimuth):
+    """:func:`_window_max` of many (mask, bin) pairs: pair p reads ``g[row[p]]``, ``width[row[p]]``
+    and ``values[anchor[p]]`` at ``azimuth[p]`` (the largest value if the width is not below pi)."""
+    n = azimuth.shape[0]
+    out = np.full(n, -0.5 * math.pi)
+    for p in range(n):
+        gr = g[row[p]]
+        vals = values[anchor[p]]
+        wd = width[row[p]]
+        if not (wd < math.pi):  # every ray (np.max of them in far_bounds)
+            out[p] = np.max(vals)
+            continue
+        for r in range(gr.shape[0]):
+            if abs(_signed(gr[r] - azimuth[p])) <= wd and vals[r] > out[p]:
+                out[p] = vals[r]
+    return out
 
 
 @njit(cache=True)
@@ -300,6 +338,16 @@ class _Columns:
         self._window = [None] * len(sites)
         self._ranges = [None] * len(sites)  # the near range samples (views of one grid)
         self._scratch = {}  # near rays of the current query {j: (bins, elevation, reach)}, then dropped
+        # the same of ensure_near_pairs: (row of (j, bin) or -1 (n_masks, n_az), elevation, reach)
+        self._batch = None
+        # the masks' frames and observers stacked for the batched kernels
+        self._up = np.ascontiguousarray([s[2][:, 2] for s in sites], dtype=float).reshape(-1, 3)
+        self._east = np.ascontiguousarray([s[2][:, 0] for s in sites], dtype=float).reshape(-1, 3)
+        self._north = np.ascontiguousarray([s[2][:, 1] for s in sites], dtype=float).reshape(-1, 3)
+        self._H0 = R_MOON + np.asarray(heights, dtype=float) + option.height
+        self._nr = np.array([self.n_near(j) for j in range(len(sites))], dtype=np.int64)
+        self._anchor = np.array([s[3] for s in sites], dtype=np.int64)
+        self._full = self._anchor < 0
         self.sources = option.stack.describe()
         self.far_bound = np.full((len(sites), n_az), np.nan)  # far_bounds (NaN: not asked yet)
         self._rays = [None] * len(anchors)  # per anchor: its rays' height_bound.ray_bounds
@@ -318,17 +366,32 @@ class _Columns:
             and np.array_equal(kept[0][np.minimum(pos, len(kept[0]) - 1)], cols)
         ):
             el, reach = kept[1][pos], kept[2][pos]  # the rays ensure_near_many has just computed
+        elif self._batch is not None and np.all(self._batch[0][j, cols] >= 0):
+            rows = self._batch[0][j, cols]  # those ensure_near_pairs has just computed
+            el, reach = self._batch[1][rows, : len(rng)], self._batch[2][rows]
         else:
             el, reach = near_rays(o.stack, C, R_MOON + self.heights[j] + o.height, az, rng)
         return HorizonMask(lat, lon, o.height, self.heights[j], C, az, rng, el, reach, self.sources)
 
     def _geometry(self, j):
         if self._window[j] is None:
-            C, a = self.sites[j][2], self.sites[j][3]
-            far = self.anchors[a]
-            obs = (R_MOON + self.heights[j] + self.option.height) * C[:, 2]
-            self._window[j] = (obs, *parallax_window(far, C, obs))
+            self._geometries([j])
         return self._window[j]
+
+    def _geometries(self, js):
+        """:func:`parallax_window` of the masks ``js`` not done yet, those of one anchor at once (kept)."""
+        todo = [j for j in js if self._window[j] is None]
+        groups = {}
+        for j in todo:
+            groups.setdefault(self.sites[j][3], []).append(j)
+        for a, group in groups.items():
+            C = np.stack([self.sites[j][2] for j in group])
+            obs = np.stack(
+                [(R_MOON + self.heights[j] + self.option.height) * self.sites[j][2][:, 2] for j in group]
+            )
+            g, shift, gap = parallax_windows(self.anchors[a], C, obs)
+            for m, j in enumerate(group):
+                self._window[j] = (obs[m], g[m], float(shift[m]), float(gap[m]))
 
     def compute_many(self, need):
         """Columns of several masks, ``need`` {j: bin indices}: {j: (elevation (m, n_r), reach (m,))}.
@@ -431,6 +494,44 @@ class _Columns:
                     if full:
                         self.profiles[j][int(c)] = (row, int(r))
 
+    def ensure_near_pairs(self, jj, bins):
+        """:meth:`ensure_near_many` (no profiles) of the pairs (mask ``jj[i]``, bin ``bins[i]``), all at once.
+
+        The columns not kept yet are computed in one call of
+        :func:`lunarnav.terrain.farfield.near_columns`, each the ray
+        :meth:`ensure_near_many` computes for it, bit for bit (the same per-ray arithmetic).
+        """
+        need = np.zeros(self._have_near.shape, dtype=bool)
+        need[jj, bins] = True
+        need &= ~self._have_near
+        j, b = np.nonzero(need)
+        self._batch = None
+        if not len(j):
+            return
+        el, reach = near_columns(
+            self.option.stack,
+            self._up[j],
+            self._east[j],
+            self._north[j],
+            self._H0[j],
+            self.azimuth[b],
+            self._nr[j],
+        )
+        h = el[np.arange(len(j)), np.maximum(reach - 1, 0)]
+        self.near_horizon[j, b] = h
+        self._have_near[j, b] = True
+        rows = np.full(self._have_near.shape, -1, dtype=np.int64)
+        rows[j, b] = np.arange(len(j))
+        self._batch = (rows, el, reach)
+        full = self._full[j]
+        self.horizon[j[full], b[full]] = h[full]
+        self._have[j[full], b[full]] = True
+
+    def _drop(self):
+        """Drop the near rays kept for the query (:meth:`ensure_near_many`, :meth:`ensure_near_pairs`)."""
+        self._scratch.clear()
+        self._batch = None
+
     def far_bounds(self, asked):
         """Upper bounds [rad] of the far fields' contribution to the horizons at the bins ``asked``
         {j: bin indices}; ``far_bound[j, i]`` (NaN where not asked yet).
@@ -463,11 +564,38 @@ class _Columns:
                 self.far_bound[j, cols] = _window_max(g, width, rays, self.azimuth[cols])
         return self.far_bound
 
+    def far_bound_pairs(self, jj, bins):
+        """:meth:`far_bounds` of the pairs (mask ``jj[i]``, bin ``bins[i]``), all at once (one compiled call).
+
+        The same numbers as :meth:`far_bounds` pair by pair: the masks' windows
+        (:func:`parallax_windows`) and their anchors' :meth:`_ray_bound` stacked.
+        """
+        need = np.zeros(self.far_bound.shape, dtype=bool)
+        need[jj, bins] = True
+        need &= np.isnan(self.far_bound)
+        j, b = np.nonzero(need)
+        if not len(j):
+            return self.far_bound
+        anchor = self._anchor[j]
+        none = anchor < 0
+        self.far_bound[j[none], b[none]] = -math.inf
+        j, b, anchor = j[~none], b[~none], anchor[~none]
+        if not len(j):
+            return self.far_bound
+        masks, row = np.unique(j, return_inverse=True)
+        anchors, arow = np.unique(anchor, return_inverse=True)
+        self._geometries(masks.tolist())
+        g = np.stack([self._window[m][1] for m in masks])
+        width = np.array([3.0 * self._window[m][2] + self._window[m][3] + _SLACK for m in masks])
+        values = np.stack([self._ray_bound(int(a)) for a in anchors])
+        self.far_bound[j, b] = _window_max_pairs(g, width, values, row, arow, self.azimuth[b])
+        return self.far_bound
+
     def _ray_bound(self, a):
         """:func:`lunarnav.terrain.height_bound.ray_bounds` of anchor a for all its masks (kept)."""
         if self._rays[a] is None:
             far = self.anchors[a]
-            js = [j for j, s in enumerate(self.sites) if s[3] == a]
+            js = np.flatnonzero(self._anchor == a).tolist()
             H0 = min(R_MOON + self.heights[j] + self.option.height for j in js)
             tau = max(_angle(self.sites[j][2][:, 2], far.C_mn[:, 2]) for j in js) + _TAU_SLACK
             self._rays[a] = ray_bounds(
@@ -595,7 +723,7 @@ class MaskPoint:
             ensure({self._j: np.concatenate([i0[part], i1[part]])}, profile=True)
             e0[part] = _profile_at(profiles[self._j], i0[part], kk[part])
             e1[part] = _profile_at(profiles[self._j], i1[part], kk[part])
-        self._cols._scratch.clear()
+        self._cols._drop()
         return np.where(k >= 0, (1.0 - w) * e0 + w * e1, -math.pi / 2)
 
 
@@ -721,7 +849,7 @@ def blocked(tm: TrackMasks, option: TerrainOption, kind, r_src_m, ground_distanc
                 high[~low] = top[far][~low] >= (1.0 - wf[~low]) * hb0 + wf[~low] * hb1
             out[sel][far] = low
             known[far] = low | high
-        cols._scratch.clear()
+        cols._drop()
         keep = ~known
         if keep.any():
             out[sel][keep] = blocked_by_terrain(
@@ -753,19 +881,15 @@ def _below_horizon(tm, azimuth, elevation, disc, radius):
     # the near fields first: below their skyline a source is below the whole mask's (never
     # lower, and (1 - w) a + w b rounds monotonically in a and b), the same flag bit for bit
     cols = tm.columns
-    cols.ensure_near_many({j: np.concatenate([i0[sel], i1[sel]]) for j, sel in tm.slices()})
+    cols.ensure_near_pairs(np.concatenate([tm.index, tm.index]), np.concatenate([i0, i1]))
     h = cols.near_horizon
     below = top < (1.0 - w) * h[tm.index, i0] + w * h[tm.index, i1]
     # above the far terrain's bound and the near skyline a source is above the whole mask
     # (merge_far's far values never exceed the band points' elevations seen from the mask's
     # observer, :func:`far_bounds`; the same monotone rounding), not blocked: no far rays
     rest = ~below
-    U = cols.far_bounds(
-        {
-            j: cols._bins(np.concatenate([i0[sel][rest[sel]], i1[sel][rest[sel]]]))
-            for j, sel in tm.slices()
-            if rest[sel].any()
-        }
+    U = cols.far_bound_pairs(
+        np.concatenate([tm.index[rest], tm.index[rest]]), np.concatenate([i0[rest], i1[rest]])
     )
     ir, a0, a1 = tm.index[rest], i0[rest], i1[rest]
     hb0 = np.maximum(h[ir, a0], U[ir, a0])
@@ -779,7 +903,7 @@ def _below_horizon(tm, azimuth, elevation, disc, radius):
             if rest[sel].any()
         }
     )
-    cols._scratch.clear()
+    cols._drop()
     h = cols.horizon
     below[rest] = (
         top[rest] < (1.0 - w[rest]) * h[tm.index[rest], i0[rest]] + w[rest] * h[tm.index[rest], i1[rest]]
