@@ -73,3 +73,28 @@ def test_a_kernel_compiled_in_a_fresh_interpreter_is_written_under_the_folder(tm
     assert float(value) == 42.0
     assert Path(folder).parent == tmp_path / "cache"
     assert list(Path(folder).rglob("*twice*.nbi")), sorted(Path(folder).rglob("*"))
+
+
+def test_processes_started_side_by_side_compile_a_kernel_once(tmp_path):
+    """Two interpreters calling the same cold kernel at once: one compiles it (and the kernel it
+    calls) under the kernels' lock files, the other waits and loads it from the cache."""
+    mod = tmp_path / "kernel_pair.py"
+    mod.write_text(
+        "from lunarnav.core.jit import njit\n\n@njit(cache=True)\ndef inner(x):\n    return 3.0 * x\n\n"
+        "@njit(cache=True)\ndef outer(x):\n    return 2.0 * inner(x)\n"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), *sys.path])
+    code = (
+        "import kernel_pair as k\n"
+        "v = k.outer(21.0)\n"
+        "print(v, sum(k.outer.stats.cache_misses.values()), sum(k.inner.stats.cache_misses.values()))\n"
+    )
+    cmd = [sys.executable, "-c", code]
+    procs = [subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, text=True) for _ in range(2)]
+    outs = [p.communicate(timeout=300)[0].split() for p in procs]
+    assert [p.returncode for p in procs] == [0, 0]
+    assert [float(o[0]) for o in outs] == [126.0, 126.0]
+    assert sorted(int(o[1]) for o in outs) == [0, 1]  # compiled once, loaded once
+    assert sorted(int(o[2]) for o in outs) == [0, 1]
+    assert len(list((tmp_path / "cache").glob("numba-*/locks/*.lock"))) == 2

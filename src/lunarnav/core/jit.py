@@ -17,14 +17,34 @@ the package's own ``__pycache__`` if it is writable, else under ``$XDG_CACHE_HOM
 when a new one is made. Setting ``numba.config.CACHE_DIR`` is process-wide: another
 package's cached kernels in the same process are then kept under the same folder (a
 location, not a behaviour, changes for them).
+
+Jobs started side by side on a cold cache (Snakemake's jobs on two cores, the test suite's
+xdist workers) would each compile the same kernels: a kernel's compilation therefore holds a
+lock file of its own in the cache folder (``locks/<name>.lock``, ``fcntl.flock``), and numba's
+cache is read under it: the second process waits (asleep, no CPU) while the first compiles and
+saves, then loads the saved kernel (its machine code, so every result bit is the same). The
+lock is taken inside numba's in-process compiler lock, so a thread of the same process never
+holds one while waiting for the other; kernels call kernels along a call graph without
+cycles, so two processes never wait for each other. Without ``fcntl`` (Windows) or a
+writable folder each process compiles on its own, as numba does.
 """
 
+import functools
 import hashlib
 import os
 import shutil
+import threading
 from pathlib import Path
 
 import numba
+from numba.core.caching import NullCache
+from numba.core.compiler_lock import global_compiler_lock
+from numba.core.dispatcher import Dispatcher
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: each process compiles on its own
+    fcntl = None
 
 __all__ = ["CACHE_DIR", "njit", "source_digest"]
 
@@ -85,7 +105,50 @@ if CACHE_DIR is not None:
     numba.config.CACHE_DIR = str(CACHE_DIR)
 
 
+_HELD = threading.local()  # the lock files this thread holds (nested compilations)
+
+
+def _lock_path(dispatcher):
+    py = dispatcher.py_func
+    name = f"{py.__module__}.{py.__qualname__}"
+    return CACHE_DIR / "locks" / (hashlib.sha256(name.encode()).hexdigest()[:24] + ".lock")
+
+
+def _locked_compile(dispatcher, compile_, sig):
+    """``dispatcher.compile(sig)`` under the kernel's lock file (module docstring)."""
+    with global_compiler_lock:
+        held = _HELD.__dict__.setdefault("paths", set())
+        path = _lock_path(dispatcher)
+        if path in held:
+            return compile_(sig)
+        try:
+            path.parent.mkdir(exist_ok=True)
+            f = open(path, "a")
+        except OSError:
+            return compile_(sig)  # the folder is gone or read-only: compile unlocked
+        with f:
+            fcntl.flock(f, fcntl.LOCK_EX)
+            held.add(path)
+            try:
+                return compile_(sig)
+            finally:
+                held.discard(path)
+                fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def _shared(dispatcher):
+    if CACHE_DIR is not None and fcntl is not None and not isinstance(dispatcher._cache, NullCache):
+        dispatcher.compile = functools.partial(_locked_compile, dispatcher, dispatcher.compile)
+    return dispatcher
+
+
 def njit(*args, **kwargs):
-    """``numba.njit`` with ``cache=True`` (the cache in :data:`CACHE_DIR`); same arguments."""
+    """``numba.njit`` with ``cache=True`` (the cache in :data:`CACHE_DIR`); same arguments.
+
+    Each kernel compiles under its lock file (module docstring), so processes started side by
+    side compile it once."""
     kwargs.setdefault("cache", True)
-    return numba.njit(*args, **kwargs)
+    out = numba.njit(*args, **kwargs)
+    if callable(out) and not isinstance(out, Dispatcher):  # a decorator
+        return lambda f: _shared(out(f))
+    return _shared(out)
