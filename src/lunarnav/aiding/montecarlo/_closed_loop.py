@@ -60,19 +60,56 @@ __all__ = [
     "end_sample",
     "feed_back",
     "feed_back_clone",
+    "gain_row",
     "gyro_error_estimate",
     "history_out",
     "imu_step",
+    "inflate_row",
     "iterated_update",
+    "joseph_row",
     "navigation_error_out",
     "partial_prediction",
     "predict",
     "propagate_estimates",
+    "rejects_row",
     "row_admission",
     "take_clone",
     "zaru_innovation",
     "zaru_residual",
 ]
+
+
+@njit(cache=True, nogil=True, fastmath=True)
+def joseph_row(P, hn, idx, val, R, PhT, K, Mh, live):
+    """:func:`lunarnav.aiding.filter._kalman.joseph_update` compiled once with the extended
+    filter's flags (``fastmath``) and called, not inlined: each inlined copy of its loops over
+    the live states cost the extended row's compilation (module docstring of
+    :mod:`lunarnav.aiding.montecarlo._history`); nothing is computed across the call."""
+    _kalman.joseph_update(P, hn, idx, val, R, PhT, K, Mh, live)
+    return 0
+
+
+@njit(cache=True, nogil=True, fastmath=True)
+def rejects_row(res, thr, P, hn, idx, val, R, PhT, live):
+    """:func:`lunarnav.aiding.filter.gate.rejects` compiled once with the extended filter's flags
+    and called, as :func:`joseph_row` (its ``P h^T`` left in ``PhT``)."""
+    return _gate.rejects(res, thr, P, hn, idx, val, R, PhT, live)
+
+
+@njit(cache=True, nogil=True, fastmath=True)
+def gain_row(P, hn, idx, val, R, PhT, K, live):
+    """:func:`lunarnav.aiding.filter._kalman.scalar_gain` compiled once with the extended filter's
+    flags and called, as :func:`joseph_row`."""
+    _kalman.scalar_gain(P, hn, idx, val, R, PhT, K, live)
+    return 0
+
+
+@njit(cache=True, nogil=True, fastmath=True)
+def inflate_row(P, res, hn, idx, val, R, PhT, live, whole):
+    """:func:`lunarnav.aiding.filter.gate.inflate` compiled once with the extended filter's flags
+    and called, as :func:`joseph_row`."""
+    _gate.inflate(P, res, hn, idx, val, R, PhT, live, whole)
+    return 0
 
 
 @njit(cache=True, inline="always")
@@ -239,9 +276,9 @@ def zaru_update(
     row leaves ``x`` and ``P`` unchanged."""
     res = zaru_residual(z, dth, est, Mg, gm_off, r, v, C, rs, vs, dt, hn, hn, x, idx, val)
     # ---- the innovation gate (lunarnav.aiding.filter.gate)
-    if thr > 0.0 and _gate.rejects(res, thr, P, hn, idx, val, R, PhT, live):
+    if thr > 0.0 and rejects_row(res, thr, P, hn, idx, val, R, PhT, live):
         return _gate.REJECTED
-    _kalman.joseph_update(P, hn, idx, val, R, PhT, K, Mh, live)
+    joseph_row(P, hn, idx, val, R, PhT, K, Mh, live)
     for i in range(x.shape[0]):
         x[i] += K[i] * res
     return _gate.ACCEPTED
@@ -305,14 +342,14 @@ def iterated_update(
                 hx += vrow[e] * (x0[j] - xi[j])
         res = _obs.wrap(ty, y - hx)
         # ---- the innovation gate on the plain update's innovation (lunarnav.aiding.filter.gate)
-        if _it == 0 and thr > 0.0 and _gate.rejects(res, thr, P, hn, idx, vrow, R, PhT, live):
+        if _it == 0 and thr > 0.0 and rejects_row(res, thr, P, hn, idx, vrow, R, PhT, live):
             return _gate.REJECTED
-        _kalman.scalar_gain(P, hn, idx, vrow, R, PhT, K, live)
+        gain_row(P, hn, idx, vrow, R, PhT, K, live)
         for i in range(d):
             xi[i] = x0[i] + K[i] * res
     for i in range(d):
         x[i] = xi[i]
-    _kalman.joseph_update(P, hn, idx, vrow, R, PhT, K, Mh, live)
+    joseph_row(P, hn, idx, vrow, R, PhT, K, Mh, live)
     return _gate.ACCEPTED
 
 

@@ -118,13 +118,13 @@ def extended_row(
         res = _obs.wrap(ty, y - hx)  # angles: to (-pi, pi]
     # ---- the innovation gate (lunarnav.aiding.filter.gate): a rejected row is skipped
     if thr > 0.0:
-        rej = _gate.rejects(res, thr, P, hn, idx, vr, Rm, PhT, live)
+        rej = _loop.rejects_row(res, thr, P, hn, idx, vr, Rm, PhT, live)
         act = _gate.after_test(g, rej, rbook, recover, 0)
         if act == 1:
             return _gate.REJECTED
         if act >= 2:  # re-admitted: the covariance inflated to the row's NIS
-            _gate.inflate(P, res, hn, idx, vr, Rm, PhT, live, act == 3)
-    _kalman.joseph_update(P, hn, idx, vr, Rm, PhT, K, Mh, live)
+            _loop.inflate_row(P, res, hn, idx, vr, Rm, PhT, live, act == 3)
+    _loop.joseph_row(P, hn, idx, vr, Rm, PhT, K, Mh, live)
     for i in range(x.shape[0]):
         x[i] += K[i] * res
     return _gate.ACCEPTED

@@ -32,6 +32,11 @@ updates with their observation kernels. Inlined, the row made the extended loop'
 ``--hours 0.1 --histories 2 --threads 1``, fresh cache, CPU seconds); compiled on its own, with
 the loop's flags, it is typed and lowered once and the extended filter's products stay
 bit-identical (nothing is computed across the call: the row reads and writes the loop's arrays).
+Inside the row, the covariance kernels it met three times over (the Joseph update, the gate's
+test, the gain; the re-admission's inflation) are called the same way
+(:func:`lunarnav.aiding.montecarlo._closed_loop.joseph_row` and its kin, compiled once with the
+row's flags): the extended history's cold compile went from 94 to 58 CPU seconds
+(``benchmarks/compile.py``; the row 65 -> 33 s), its products bit for bit the same.
 The linearised filter's empty Jacobian ``no_h`` (size 0: the observation kernels compute the
 value only) is allocated in the loop, not passed in: from its allocation the compiler knows its
 size, drops the kernels' Jacobian branches and compiles the prediction exactly as the linearised
