@@ -34,6 +34,13 @@ from; what they do to the navigation state is the same and lives here once:
 * :func:`end_epoch`, :func:`history_out`, :func:`end_sample` -- the epoch's feedback (pose and
   clone), the outputs at an output sample, and the end of a sample (the clone taken at a
   baseline start, the compensated IMU step, the slow states' estimates).
+* :func:`joseph_row`, :func:`gain_row`, :func:`rejects_row`, :func:`inflate_row` -- the
+  extended filter's covariance kernels (:mod:`lunarnav.aiding.filter._kalman`,
+  :mod:`lunarnav.aiding.filter.gate`) compiled once each with its flags (``fastmath``) and
+  called rather than inlined: the extended row met the Joseph update and the gate's test up to
+  three times, and every inlined copy cost its compilation
+  (:mod:`lunarnav.aiding.montecarlo._history`); nothing is computed across the calls (they read
+  and write the row's arrays; the gate's test returns its verdict).
 
 Both filters run one epoch loop (:mod:`lunarnav.aiding.montecarlo._history`)
 of these steps; what is each one's own is its row
