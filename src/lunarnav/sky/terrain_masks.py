@@ -35,6 +35,16 @@ standing on the DEM (the smooth radio-horizon test of :mod:`lunarnav.sky.geometr
 applies on top). :func:`sunlit` says where the Sun's centre and its upper limb are above
 the skyline (no elevation mask): the sunlit fraction of a track. With
 ``sky.terrain: none`` none of this runs and the sky is the smooth sphere's, bit for bit.
+
+Why one module (about 920 lines)
+--------------------------------
+It is one concept: the lazy terrain masks of one track as the sky reads them. The mask
+points and their anchors (:class:`TrackMasks`, :class:`MaskPoint`), the cache of computed
+columns (``_Columns``: near columns, far rays, far bounds) and the per-source tests
+(:func:`blocked`, :func:`sunlit`) share one invariant, that every value kept is the whole
+mask's bit for bit and is computed only when a test reads it; the tests decide which columns
+exist and the cache decides what a test may skip. Split apart, that invariant would be held
+by two modules reading each other's private state.
 """
 
 from __future__ import annotations
