@@ -175,6 +175,12 @@ sweeps:
 # per sweep instead of once per point (20 jobs -> 2 in the default run).
 sweep_jobs: sweep
 
+# One job per scenario for each of the rules tracks, noise, lincov, cube and figures (its
+# tracks one after the other) rather than one per track (the schema's default, for a
+# cluster): the same files, each job's ~2.5-s start-up paid once per scenario instead of
+# once per track (30 jobs -> 15 in the default run).
+track_jobs: scenario
+
 # ---- sky geometry (lunarnav.sky.geometry, lunarnav.study.sky_config) ----
 # Sources seen from every track of the scenarios with `sky: true`, written to
 # results/sky/<scenario>/<track>.nc (azimuth, elevation, range, range_rate, visible) with a

@@ -14,6 +14,7 @@ from lunarnav.study import check as lstudy
 from lunarnav.study import plausibility as lplaus
 from lunarnav.report import paper_scope as lpscope
 from lunarnav.study import codedeps as lcodedeps
+from snakemake.iocontainers import Wildcards
 
 SCRIPTS = Path(workflow.basedir) / "workflow" / "scripts"
 
@@ -288,18 +289,90 @@ def job_resource(name, key):
     return lambda wildcards, threads: _job_resource(name, key, wildcards, threads)
 
 
+def _rule_names(prefix, names):
+    """Rule names ``<prefix>_<name>`` by name, with '-' and '.' (not allowed in a rule's
+    name) as '_', and a number if two names collide."""
+    rules = {}
+    for i, name in enumerate(names):
+        rule_name = f"{prefix}_{re.sub(r'[^A-Za-z0-9_]', '_', name)}"
+        if rule_name in rules.values():
+            rule_name = f"{rule_name}_{i}"
+        rules[name] = rule_name
+    return rules
+
+
 # The one job of a sweep (config sweep_jobs: sweep; sweeps.smk).
 def sweep_rule_names(sweeps):
-    """The names of the one-job-per-sweep rules, by sweep: ``sweep_points_<sweep>``, with
-    '-' and '.' (not allowed in a rule's name) as '_', and a number if two names collide.
-    """
-    names = {}
-    for i, name in enumerate(sweeps):
-        rule_name = f"sweep_points_{re.sub(r'[^A-Za-z0-9_]', '_', name)}"
-        if rule_name in names.values():
-            rule_name = f"{rule_name}_{i}"
-        names[name] = rule_name
-    return names
+    """The names of the one-job-per-sweep rules, by sweep: ``sweep_points_<sweep>``."""
+    return _rule_names("sweep_points", sweeps)
+
+
+# The one job of a scenario and stage (config track_jobs: scenario; tracks.smk, noise.smk,
+# lincov.smk, cube.smk, figures.smk): the files of the per-track rule of every track of the
+# scenario, one track after the other; its params hold each track's input, output and params
+# (workflow/scripts/_helpers.py: track_jobs), so the script runs each track as the per-track
+# job would.
+TRACK_JOBS = config["track_jobs"]
+
+
+def scenario_rule_names(stage):
+    """The names of the one-job-per-scenario rules of ``stage``, by scenario: ``<stage>_of_<scenario>``."""
+    return _rule_names(f"{stage}_of", SCENARIOS)
+
+
+def track_wildcards(name, track):
+    """The wildcards of the per-track job of scenario ``name`` and ``track``."""
+    return Wildcards(fromdict={"scenario": name, "track": track})
+
+
+def _resolve(value, wildcards):
+    if callable(value):
+        return value(wildcards)
+    if isinstance(value, str):
+        return value.format(**dict(wildcards.items()))
+    return value
+
+
+def track_jobs(name, output, input=None, params=None):
+    """Each track's ``{"scenario", "track", "input", "output", "params"}`` of scenario ``name``'s one job:
+    the per-track rule's ``output`` and ``input`` (patterns in {scenario}, {track} or input
+    functions) and ``params`` (functions of the wildcards), resolved for that track."""
+    jobs = []
+    for track in SCENARIOS[name].track_names:
+        w = track_wildcards(name, track)
+        jobs.append(
+            {
+                "scenario": name,
+                "track": track,
+                "input": {k: _resolve(v, w) for k, v in (input or {}).items()},
+                "output": {k: _resolve(v, w) for k, v in output.items()},
+                "params": {k: _resolve(v, w) for k, v in (params or {}).items()},
+            }
+        )
+    return jobs
+
+
+def job_files(jobs, kind):
+    """The flat list of the ``kind`` (input or output) files of :func:`track_jobs`'s entries."""
+    files = []
+    for job in jobs:
+        for value in job[kind].values():
+            files += [value] if isinstance(value, str) else list(value)
+    return files
+
+
+def scenario_job_resource(stage, key, name):
+    """The `resources:` callable of `key` of scenario ``name``'s one job of ``stage``: its
+    tracks one after the other (runtimes summed), one track in memory at a time."""
+    combine = sum if key == "runtime" else max
+
+    def resource(wildcards, threads):
+        return combine(
+            _job_resource(stage, key, track_wildcards(name, t), threads)
+            for t in SCENARIOS[name].track_names
+        )
+
+    return resource
 
 
 def sweep_job_resources(sweep, threads=1):

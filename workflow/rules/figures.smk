@@ -35,3 +35,63 @@ rule figures:
         figure=paper_figure,
     script:
         "../scripts/plot_errors.py"
+
+
+# Snakemake's report() flag by another name: a line opening with report( reads as its directive.
+report_file = report
+
+
+def figure_reports(name, jobs):
+    """The png and pdf of every track of scenario ``name``'s one figures job, in the report as
+    rule figures' own files."""
+    files = []
+    for job in jobs:
+        for fmt in ("png", "pdf"):
+            labels = {"scenario": name, "track": job["track"], "format": fmt}
+            files.append(
+                report_file(
+                    job["output"][fmt],
+                    caption="../report/figure.rst",
+                    category="Figures",
+                    subcategory=name,
+                    labels=labels,
+                )
+            )
+    return files
+
+
+# One job per scenario (config track_jobs: scenario; common.smk: track_jobs): the files of
+# rule figures of every track of the scenario, one track after the other.
+if TRACK_JOBS == "scenario":
+    for _name, _rule_name in scenario_rule_names("figures").items():
+        _jobs = track_jobs(
+            _name,
+            {"png": rules.figures.output.png, "pdf": rules.figures.output.pdf},
+            input={"cube": rules.figures.input.cube, "envelope": lincov_envelope},
+            params={"bounds": paper_bounds, "figure": paper_figure},
+        )
+
+        rule:
+            name:
+                _rule_name
+            input:
+                job_files(_jobs, "input"),
+            output:
+                figure_reports(_name, _jobs),
+            log:
+                f"results/logs/figures/{_name}.log",
+            benchmark:
+                f"results/benchmarks/figures/{_name}.tsv"
+            conda:
+                "../envs/lunarnav.yaml"
+            resources:
+                runtime=scenario_job_resource("figures", "runtime", _name),
+                mem_mb=scenario_job_resource("figures", "mem_mb", _name),
+                cpus_per_task=scenario_job_resource("figures", "cpus_per_task", _name),
+            params:
+                code=code_digest("plot_errors.py"),
+                tracks=_jobs,
+            script:
+                "../scripts/plot_errors.py"
+
+        workflow.ruleorder(_rule_name, "figures")

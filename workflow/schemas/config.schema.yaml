@@ -13,7 +13,7 @@ title: lunarnav study configuration
 # the same one-line style.
 description: >-
   a mapping with keys seed, maxima_histories, epoch, limits, implausible_speed_m_per_s, tracks,
-  scenarios (and sweeps, sweep_jobs, sky, aiding, published)
+  scenarios (and sweeps, sweep_jobs, track_jobs, sky, aiding, published)
 type: object
 additionalProperties: false
 required: [scenarios]
@@ -106,6 +106,17 @@ properties:
       separate nodes, and adding a grid value runs only the new points' jobs
     enum: [point, sweep]
     default: point
+  track_jobs:
+    description: >-
+      one of track, scenario (track: one workflow job per track for each of the rules
+      tracks, noise, lincov, cube and figures; scenario: one job per scenario for each, its
+      tracks one after the other) -- the files are the same either way; such a job spends
+      most of its 2-3 s CPU on its start-up (Snakemake's spawn, the interpreter, the
+      library's imports), so on a workstation one job per scenario saves half of those
+      start-ups, while on a cluster one job per track runs the tracks on separate nodes, and
+      a change to one track reruns only that track's jobs
+    enum: [track, scenario]
+    default: track
   tracks:
     description: a mapping of track names to track parameters
     type: object

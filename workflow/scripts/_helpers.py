@@ -201,6 +201,47 @@ def _cleanup(workflow):
             tmp.cleanup()
 
 
+class _Named(list):
+    """A list whose items are also attributes by name, as Snakemake's input, output and params."""
+
+    def __init__(self, named):
+        super().__init__(named.values())
+        self._named = dict(named)
+
+    def __getattr__(self, key):
+        try:
+            return self.__dict__["_named"][key]
+        except KeyError:
+            raise AttributeError(key) from None
+
+    def keys(self):
+        return self._named.keys()
+
+
+class _TrackJob:
+    """One track of a scenario's one job (config ``track_jobs: scenario``): the input, output,
+    params and wildcards the per-track rule's job would have; the rest is the scenario's job's."""
+
+    def __init__(self, job, entry):
+        self.rule = job.rule
+        self.config = job.config
+        self.threads = job.threads
+        self.log = job.log
+        self.mocked = getattr(job, "mocked", False)
+        self.input = _Named(entry["input"])
+        self.output = _Named(entry["output"])
+        self.params = _Named(entry["params"])
+        self.wildcards = _Named({"scenario": entry["scenario"], "track": entry["track"]})
+
+
+def track_jobs(job):
+    """The per-track jobs of ``job``: each track of a scenario's one job (its params ``tracks``,
+    ``workflow/rules/common.smk``: track_jobs), or ``[job]`` for a per-track rule's job."""
+    if "tracks" not in job.params.keys():
+        return [job]
+    return [_TrackJob(job, entry) for entry in job.params.tracks]
+
+
 def under_snakemake(job):
     """True if ``job`` was injected by Snakemake (record its version), False for a direct run."""
     return not getattr(job, "mocked", False)

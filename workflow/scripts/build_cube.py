@@ -1,5 +1,8 @@
 """Rule ``cube``: the cube index of one scenario and track (lunarnav.io.archive.write_cube).
 
+With config ``track_jobs: scenario`` rule ``cube_of_<scenario>`` writes every track of a scenario
+in one job, each as this rule's job would (:func:`_helpers.track_jobs`).
+
 Reads only the small part of each batch file (statistics, parameters), checks that the
 batches cover exactly the noise file's histories with the same sampled error parameters
 (the seeding contract), records each batch's SHA-256 and writes CF-1.11 / ACDD-1.3 NetCDF.
@@ -22,6 +25,11 @@ from lunarnav.study.run import cube as run_cube
 
 def main(job):
     log = _helpers.configure_logging(job)
+    for one in _helpers.track_jobs(job):  # one track, or each of a scenario's one job
+        write_track(one, log)
+
+
+def write_track(job, log):
     resolved = job.params.scenario
     track = job.wildcards.track
     batches = list(job.input.batches)

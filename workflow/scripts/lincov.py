@@ -1,5 +1,8 @@
 """Rule ``lincov``: linear covariance analysis of one track -> results/lincov/{scenario}/{track}.nc.
 
+With config ``track_jobs: scenario`` rule ``lincov_of_<scenario>`` writes every track of a scenario
+in one job, each as this rule's job would (:func:`_helpers.track_jobs`).
+
 The 1-sigma east/north/up position, velocity and attitude errors at every IMU sample and
 the full error-state covariance once a minute (:func:`lunarnav.io.products.lincov_dataset`).
 Single-threaded (``threads: 1``).
@@ -26,6 +29,11 @@ from lunarnav.study import scenario as lscen  # noqa: E402
 
 def main(job):
     log = _helpers.configure_logging(job)
+    for one in _helpers.track_jobs(job):  # one track, or each of a scenario's one job
+        write_track(one, log)
+
+
+def write_track(job, log):
     p = job.params.scenario
     name = job.wildcards.track
     track = lscen.lincov_truth(p, name)

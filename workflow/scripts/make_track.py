@@ -1,5 +1,8 @@
 """Rule ``tracks``: the analytic truth of one track on the scenario's time grid -> NetCDF.
 
+With config ``track_jobs: scenario`` rule ``tracks_of_<scenario>`` writes every track of a scenario
+in one job, each as this rule's job would (:func:`_helpers.track_jobs`).
+
 Outside Snakemake, with the rule's own input, output and params (:func:`_helpers.mock_snakemake`)::
 
     python workflow/scripts/make_track.py scenario=paper track=circle
@@ -16,6 +19,11 @@ from lunarnav.study.run import inputs
 
 def main(job):
     log = _helpers.configure_logging(job)
+    for one in _helpers.track_jobs(job):  # one track, or each of a scenario's one job
+        write_track(one, log)
+
+
+def write_track(job, log):
     params = job.params.track
     spec, t = lscen.spec_from_params(params)
     log.info(

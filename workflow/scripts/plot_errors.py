@@ -1,5 +1,8 @@
 """Rule ``figures``: stacked east/north/up position errors of one cube -> PNG and PDF.
 
+With config ``track_jobs: scenario`` rule ``figures_of_<scenario>`` writes every track of a scenario
+in one job, each as this rule's job would (:func:`_helpers.track_jobs`).
+
 For scenario ``paper`` these are the paper's figures 3 (circle) and 4 (straight). An
 optional input ``envelope`` (a LinCov file with ``position_sigma`` (enu, time)) adds the
 +/-3-sigma envelope.
@@ -20,6 +23,11 @@ from lunarnav.report.plots.style import save_figure  # noqa: E402
 
 def main(job):
     log = _helpers.configure_logging(job)
+    for one in _helpers.track_jobs(job):  # one track, or each of a scenario's one job
+        write_track(one, log)
+
+
+def write_track(job, log):
     cube = netcdf.open_cube(job.input.cube)  # lazy: the first 20 histories and the band slices are read
     envelope_files = list(getattr(job.input, "envelope", []) or [])
     if isinstance(envelope_files, str):
