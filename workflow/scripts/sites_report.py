@@ -12,7 +12,7 @@ snakemake = _helpers.prepare(globals(), "sites_report")
 import pandas as pd  # noqa: E402
 
 from lunarnav.io import layout
-from lunarnav.io.netcdf import atomic_path  # noqa: E402
+from lunarnav.io.atomic import atomic_path  # noqa: E402
 from lunarnav.report import sites  # noqa: E402
 
 

@@ -13,7 +13,7 @@ import _helpers
 
 snakemake = _helpers.prepare(globals(), "summary_report")
 
-from lunarnav.io.netcdf import atomic_path  # noqa: E402
+from lunarnav.io.atomic import atomic_path  # noqa: E402
 from lunarnav.report import markdown as report  # noqa: E402
 
 

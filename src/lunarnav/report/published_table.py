@@ -30,7 +30,7 @@ import numpy as np
 import pandas as pd
 
 from lunarnav.aiding.trades import published as pub
-from lunarnav.io.netcdf import atomic_path
+from lunarnav.io.atomic import atomic_path
 from lunarnav.report.markdown import AIDING_LITERATURE
 from lunarnav.report.tables import to_markdown
 

@@ -5,7 +5,7 @@ table, the aiding summary and its sensitivity table, the Earth's elevation over 
 written by :func:`write_table`: the CSV with ``pandas.DataFrame.to_csv`` at the table's
 own precision, the Markdown (a rendering for people: numbers rounded by
 :func:`format_number`) from :func:`to_markdown` or from the table's own text, each file
-atomically (:func:`lunarnav.io.netcdf.atomic_path`: a reader never sees half a file).
+atomically (:func:`lunarnav.io.atomic.atomic_path`: a reader never sees half a file).
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from lunarnav.io.netcdf import atomic_path
+from lunarnav.io.atomic import atomic_path
 
 __all__ = ["CSV_FLOAT_FORMAT", "format_number", "to_markdown", "write_table"]
 

@@ -2,7 +2,7 @@
 
 A SIGKILL of Snakemake leaves its lock (``.snakemake/locks/``), the incomplete markers of
 the jobs that were running and, of a killed job, the hidden temporary of its output
-(``.<name>.<random>.tmp``, :func:`lunarnav.io.netcdf.atomic_path`). The workflow calls
+(``.<name>.<random>.tmp``, :func:`lunarnav.io.atomic.atomic_path`). The workflow calls
 :func:`clear_stale_state` when it starts (``workflow/rules/common.smk``, main process
 only): when no other Snakemake process runs in the working directory, the lock is stale
 and the temporaries are orphans, and both are removed; the incomplete jobs are rerun by

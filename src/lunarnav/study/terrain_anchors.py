@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 from lunarnav.core.constants import DEG
-from lunarnav.io.netcdf import atomic_path
+from lunarnav.io.atomic import atomic_path
 from lunarnav.sky.terrain_sky import site_visibility
 from lunarnav.terrain import bundled, horizon
 

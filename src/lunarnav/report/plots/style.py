@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from lunarnav.core.constants import KM
-from lunarnav.io.netcdf import atomic_path
+from lunarnav.io.atomic import atomic_path
 
 __all__ = [
     "CAPTION_FONTSIZE",
