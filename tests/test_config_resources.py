@@ -57,6 +57,18 @@ def test_one_job_per_sweep_counts_two_jobs_and_keeps_the_files_and_the_peak():
     assert each.cpu_seconds - one.cpu_seconds == pytest.approx(2 * resources.JOB_START_S)
 
 
+def test_one_job_per_scenario_counts_the_per_track_rules_once_and_keeps_the_files_and_the_peak():
+    # track_jobs: scenario -- tracks, noise, lincov, cube and figures one job per scenario
+    # (its tracks one after the other); the propagation batches and the scenario's 6 unchanged
+    sc = _scenario(tracks=["circle", "straight", "static"], histories=4, histories_per_job=2)
+    each = resources.estimate_scenario(sc)
+    one = resources.estimate_scenario(sc, one_job=True)
+    assert (each.jobs, one.jobs) == (3 * 5 + 3 * 2 + 6, 5 + 3 * 2 + 6)
+    assert (one.disk_bytes, one.memory_bytes) == (each.disk_bytes, each.memory_bytes)
+    # ten job start-ups fewer (5 rules x 2 tracks), the same computation
+    assert each.cpu_seconds - one.cpu_seconds == pytest.approx(10 * resources.JOB_START_S)
+
+
 def test_memory_grows_with_the_batch_not_the_study():
     small = resources.estimate_scenario(_scenario(histories=100, histories_per_job=10))
     big = resources.estimate_scenario(_scenario(histories=100, histories_per_job=100))

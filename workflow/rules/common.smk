@@ -396,6 +396,29 @@ def sweep_job_resources(sweep, threads=1):
     }
 
 
+# Snakemake's report() flag by another name: a line opening with report( reads as its directive.
+report_file = report
+
+
+def figure_reports(name, jobs):
+    """The png and pdf of every track of scenario ``name``'s one figures job, in the report as
+    rule figures' own files."""
+    files = []
+    for job in jobs:
+        for fmt in ("png", "pdf"):
+            labels = {"scenario": name, "track": job["track"], "format": fmt}
+            files.append(
+                report_file(
+                    job["output"][fmt],
+                    caption="../report/figure.rst",
+                    category="Figures",
+                    subcategory=name,
+                    labels=labels,
+                )
+            )
+    return files
+
+
 # ---- sky geometry: the sky block, the scenarios with sky: true (checked in check_study) ----
 SKY = STUDY.sky
 SKY_SCENARIOS = list(STUDY.sky_scenarios)

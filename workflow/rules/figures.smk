@@ -37,29 +37,6 @@ rule figures:
         "../scripts/plot_errors.py"
 
 
-# Snakemake's report() flag by another name: a line opening with report( reads as its directive.
-report_file = report
-
-
-def figure_reports(name, jobs):
-    """The png and pdf of every track of scenario ``name``'s one figures job, in the report as
-    rule figures' own files."""
-    files = []
-    for job in jobs:
-        for fmt in ("png", "pdf"):
-            labels = {"scenario": name, "track": job["track"], "format": fmt}
-            files.append(
-                report_file(
-                    job["output"][fmt],
-                    caption="../report/figure.rst",
-                    category="Figures",
-                    subcategory=name,
-                    labels=labels,
-                )
-            )
-    return files
-
-
 # One job per scenario (config track_jobs: scenario; common.smk: track_jobs): the files of
 # rule figures of every track of the scenario, one track after the other.
 if TRACK_JOBS == "scenario":

@@ -136,7 +136,10 @@ def check_study(config, schema_path=None, decimate_s=COVARIANCE_SPACING_S):
         _terrain.check_drapes(sc)
     limits = cfg["limits"]
     estimates = [
-        _resources.estimate_scenario(sc, cfg["maxima_histories"], decimate_s) for sc in scenarios.values()
+        _resources.estimate_scenario(
+            sc, cfg["maxima_histories"], decimate_s, one_job=cfg["track_jobs"] == "scenario"
+        )
+        for sc in scenarios.values()
     ]
     _resources.check_limits(estimates, limits)
     if limits["enforce"]:

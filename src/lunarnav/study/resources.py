@@ -290,7 +290,7 @@ def report_memory(scenario):
     return REPORT_BASE_MEMORY
 
 
-def estimate_scenario(scenario, maxima_histories=0, decimate_s=COVARIANCE_SPACING_S):
+def estimate_scenario(scenario, maxima_histories=0, decimate_s=COVARIANCE_SPACING_S, one_job=False):
     """Disk, peak memory per job and job count of one scenario.
 
     Parameters
@@ -300,6 +300,10 @@ def estimate_scenario(scenario, maxima_histories=0, decimate_s=COVARIANCE_SPACIN
         Config ``maxima_histories`` (histories of rule ``maxima``, per track).
     decimate_s : float [s]
         Spacing of the LinCov's stored covariance (the lincov rule's ``DECIMATE_S``).
+    one_job : bool
+        One job per scenario for each per-track rule (config ``track_jobs: scenario``)
+        rather than one per track: the same files and the same largest job in memory (one
+        track at a time), fewer job start-ups.
 
     Returns
     -------
@@ -349,7 +353,7 @@ def estimate_scenario(scenario, maxima_histories=0, decimate_s=COVARIANCE_SPACIN
             f"{where}.rate_hz or duration_h",
         )
     biggest = max(jobs, key=lambda j: jobs[j][0])
-    n_jobs = n_tracks * (_JOBS_PER_TRACK + batches) + _JOBS_PER_SCENARIO
+    n_jobs = (1 if one_job else n_tracks) * _JOBS_PER_TRACK + n_tracks * batches + _JOBS_PER_SCENARIO
     return Estimate(
         kind="scenario",
         name=scenario.name,
