@@ -7,6 +7,7 @@ version. The last test is the checkout-code experiment: a different ``lunarnav``
 first on the path must not be what the jobs run.
 """
 
+import copy
 import importlib.util
 import json
 import re
@@ -19,7 +20,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from conftest import ROOT, TINY, make_workdir
+from conftest import ROOT, TINY, make_workdir, planned_outputs, snakemake
 
 from lunarnav.io import netcdf
 
@@ -179,6 +180,63 @@ def test_jobs_run_the_checkouts_package_not_another_one_on_the_path(tmp_path):
     # the library for the job sizes) or in the job, never the working copy first on the path
     out = proc.stdout + proc.stderr
     assert "broken checkout" in out and str(work / "src" / "lunarnav") in out, out[-3000:]
+
+
+#: The rules that config ``track_jobs: scenario`` runs as one job per scenario (common.smk).
+TRACK_STAGES = ("tracks", "noise", "lincov", "cube", "figures")
+
+
+def _planned_rules(text):
+    return re.findall(r"^(?:local)?rule (\w+):$", text, flags=re.MULTILINE)
+
+
+@pytest.mark.slow
+def test_one_job_per_scenario_writes_the_files_of_one_job_per_track(tmp_path):
+    """config ``track_jobs: scenario`` (config/config.yaml's choice): the tiny scenario's two
+    tracks in one job per stage write the files its per-track jobs (the schema's default) write;
+    and an edit of the Monte Carlo keys still reruns no truth and no LinCov."""
+    tracks = TINY["scenarios"]["tiny"]["tracks"]
+    targets = [f"results/figures/tiny/{t}.{ext}" for t in tracks for ext in ("png", "pdf")]
+    per_track = tmp_path / "track"
+    per_track.mkdir()
+    make_workdir(per_track, TINY)
+    snakemake(per_track, "--cores", "2", *targets)
+
+    config = copy.deepcopy(TINY)
+    config["track_jobs"] = "scenario"
+    work = tmp_path / "scenario"
+    work.mkdir()
+    make_workdir(work, config)
+    _, proc = planned_outputs(work, *targets)
+    planned = _planned_rules(proc.stdout + proc.stderr)
+    for stage in TRACK_STAGES:
+        assert planned.count(f"{stage}_of_tiny") == 1 and stage not in planned, planned
+    snakemake(work, "--cores", "2", *targets)
+    for folder in ("tracks", "noise", "lincov", "cubes"):
+        for t in tracks:
+            path = f"results/{folder}/tiny/{t}.nc"
+            ours, theirs = (netcdf.open_product(w / path) for w in (work, per_track))
+            # a cube indexes its batch files by their digests, and a batch file records its
+            # creation time (provenance): the batches' own numbers are the propagate jobs'
+            digests = {"batch_sha256"} & set(ours.data_vars)
+            _same_data(ours.drop_vars(digests), theirs.drop_vars(digests))
+    for path in targets:  # the PDF's /CreationDate aside (provenance)
+        ours, theirs = (
+            re.sub(rb"/CreationDate \([^)]*\)", b"", (w / path).read_bytes()) for w in (work, per_track)
+        )
+        assert ours == theirs, path
+    for stage in TRACK_STAGES:
+        assert (work / f"results/logs/{stage}/tiny.log").read_text().count("wrote") == len(tracks), stage
+        assert (work / f"results/benchmarks/{stage}/tiny.tsv").is_file()  # benchmarks/rule_table.py
+    assert planned_outputs(work, *targets)[0] == []  # nothing left to do
+
+    # one more history: the noise, the propagation and what reads them, not the truth or the LinCov
+    config["scenarios"]["tiny"]["histories"] += 1
+    (work / "config" / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    _, proc = planned_outputs(work, *targets)
+    planned = set(_planned_rules(proc.stdout + proc.stderr))
+    assert {"noise_of_tiny", "propagate", "cube_of_tiny", "figures_of_tiny"} <= planned, planned
+    assert not planned & {"tracks_of_tiny", "lincov_of_tiny"}, planned
 
 
 def test_every_rule_logs_and_benchmarks_under_its_own_name():
