@@ -3,7 +3,9 @@
 Every rule of the workflow writes a Snakemake benchmark file under
 ``results/benchmarks/<rule>/...tsv`` (wall seconds ``s``, ``cpu_time`` in seconds, ``max_rss``
 in MB; the one-job-per-sweep rules ``sweep_points_<sweep>`` of ``sweep_jobs: sweep`` share the
-folder ``sweep_points``, one row). This script adds them up per rule -- jobs, wall and CPU
+folder ``sweep_points``, one row; the one-job-per-scenario rules ``<rule>_of_<scenario>`` of
+``track_jobs: scenario`` write into their per-track rule's folder, e.g. ``tracks``, so its row
+counts one job per scenario). This script adds them up per rule -- jobs, wall and CPU
 seconds, the largest RSS -- and prints a Markdown table, the rules by CPU, with the share of the
 run's CPU each takes and the wall time a job spends beyond its CPU (start-up, imports and I/O
 waits show there).
