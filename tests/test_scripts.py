@@ -239,6 +239,64 @@ def test_one_job_per_scenario_writes_the_files_of_one_job_per_track(tmp_path):
     assert not planned & {"tracks_of_tiny", "lincov_of_tiny"}, planned
 
 
+#: A sky scenario of two tracks (the Earth, a DSN station and a relay constellation above them).
+SKY_TWO_TRACKS = {
+    "seed": 1,
+    "epoch": "2026-01-28T10:00:00Z",
+    "scenarios": {
+        "fs": {
+            "tracks": ["static-far-side", "circle"],
+            "histories": 1,
+            "duration_h": 1 / 6,
+            "histories_per_job": 1,
+            "sky": True,
+        }
+    },
+    "sky": {
+        "sources": {
+            "earth": {"kind": "earth"},
+            "dss43": {"kind": "dsn", "station": "DSS-43"},
+            "relay": {"kind": "relay", "constellation": "ely-elfo-3"},
+        }
+    },
+}
+
+
+@pytest.mark.slow
+def test_one_sky_job_per_scenario_writes_the_files_of_one_job_per_track(tmp_path):
+    """config ``track_jobs: scenario``: the two tracks' sky files and visibility figures of one
+    ``sky_of_fs`` job are the per-track ``sky`` jobs' (the schema's default), variable for variable
+    and byte for byte; its log holds both tracks."""
+    tracks = SKY_TWO_TRACKS["scenarios"]["fs"]["tracks"]
+    targets = [f"results/sky/fs/{t}.{ext}" for t in tracks for ext in ("nc", "png")]
+    per_track = tmp_path / "track"
+    per_track.mkdir()
+    make_workdir(per_track, SKY_TWO_TRACKS)
+    _, proc = planned_outputs(per_track, *targets)
+    assert _planned_rules(proc.stdout + proc.stderr).count("sky") == len(tracks)
+    snakemake(per_track, "--cores", "2", *targets)
+
+    config = copy.deepcopy(SKY_TWO_TRACKS)
+    config["track_jobs"] = "scenario"
+    work = tmp_path / "scenario"
+    work.mkdir()
+    make_workdir(work, config)
+    _, proc = planned_outputs(work, *targets)
+    planned = _planned_rules(proc.stdout + proc.stderr)
+    assert planned.count("sky_of_fs") == 1 and "sky" not in planned, planned
+    snakemake(work, "--cores", "2", *targets)
+    for t in tracks:
+        path = f"results/sky/fs/{t}.nc"
+        ours, theirs = (netcdf.open_product(w / path) for w in (work, per_track))
+        _same_data(ours, theirs)
+        assert ours.attrs.keys() == theirs.attrs.keys(), path
+        png = f"results/sky/fs/{t}.png"
+        assert (work / png).read_bytes() == (per_track / png).read_bytes(), png
+    assert (work / "results/logs/sky/fs.log").read_text().count("wrote") == len(tracks)
+    assert (work / "results/benchmarks/sky/fs.tsv").is_file()  # benchmarks/rule_table.py
+    assert planned_outputs(work, *targets)[0] == []  # nothing left to do
+
+
 def test_every_rule_logs_and_benchmarks_under_its_own_name():
     """Each job's log and Snakemake benchmark file sit at results/{logs,benchmarks}/<rule>/..., the
     same path but for the folder and suffix (benchmarks/pipeline.py reads them per rule)."""

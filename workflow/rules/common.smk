@@ -308,16 +308,17 @@ def sweep_rule_names(sweeps):
 
 
 # The one job of a scenario and stage (config track_jobs: scenario; tracks.smk, noise.smk,
-# lincov.smk, cube.smk, figures.smk): the files of the per-track rule of every track of the
+# lincov.smk, cube.smk, figures.smk, sky.smk): the files of the per-track rule of every track of the
 # scenario, one track after the other; its params hold each track's input, output and params
 # (workflow/scripts/_helpers.py: track_jobs), so the script runs each track as the per-track
 # job would.
 TRACK_JOBS = config["track_jobs"]
 
 
-def scenario_rule_names(stage):
-    """The names of the one-job-per-scenario rules of ``stage``, by scenario: ``<stage>_of_<scenario>``."""
-    return _rule_names(f"{stage}_of", SCENARIOS)
+def scenario_rule_names(stage, names=None):
+    """The names of the one-job-per-scenario rules of ``stage``, by scenario (``names``, default
+    every scenario): ``<stage>_of_<scenario>``."""
+    return _rule_names(f"{stage}_of", SCENARIOS if names is None else names)
 
 
 def track_wildcards(name, track):
@@ -419,6 +420,25 @@ def figure_reports(name, jobs):
     return files
 
 
+def sky_reports(name, jobs):
+    """The sky file and the visibility png of every track of scenario ``name``'s one sky job,
+    the png in the report as rule sky's own file."""
+    files = []
+    for job in jobs:
+        files.append(job["output"]["nc"])
+        labels = {"scenario": name, "track": job["track"], "figure": "visibility"}
+        files.append(
+            report_file(
+                job["output"]["png"],
+                caption="../report/sky_visibility.rst",
+                category="Sky",
+                subcategory=name,
+                labels=labels,
+            )
+        )
+    return files
+
+
 # ---- sky geometry: the sky block, the scenarios with sky: true (checked in check_study) ----
 SKY = STUDY.sky
 SKY_SCENARIOS = list(STUDY.sky_scenarios)
@@ -445,6 +465,11 @@ def sky_outputs():
             "results/sky/terrain-pairs.md",
         ]
     return out
+
+
+def sky_block(wildcards):
+    """The sky block of rule sky: the scenario's own terrain: key (the global block if it has none)."""
+    return STUDY.scenario_sky[wildcards.scenario]
 
 
 def scenario_sky(wildcards):

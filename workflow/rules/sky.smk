@@ -28,10 +28,43 @@ rule sky:
     params:
         code=code_digest("sky_geometry.py"),
         track=track_params,
-        # the sky block with the scenario's own terrain: key (the global block if it has none)
-        sky=lambda w: STUDY.scenario_sky[w.scenario],
+        sky=sky_block,
     script:
         "../scripts/sky_geometry.py"
+
+
+# One job per scenario (config track_jobs: scenario; common.smk: track_jobs): the files of
+# rule sky of every track of a sky scenario, one track after the other.
+if TRACK_JOBS == "scenario":
+    for _name, _rule_name in scenario_rule_names("sky", SKY_SCENARIOS).items():
+        _jobs = track_jobs(
+            _name,
+            {"nc": rules.sky.output.nc, "png": rules.sky.output.png},
+            params={"track": track_params, "sky": sky_block},
+        )
+
+        rule:
+            name:
+                _rule_name
+            output:
+                sky_reports(_name, _jobs),
+            log:
+                f"results/logs/sky/{_name}.log",
+            benchmark:
+                f"results/benchmarks/sky/{_name}.tsv"
+            conda:
+                "../envs/lunarnav.yaml"
+            resources:
+                runtime=scenario_job_resource("sky", "runtime", _name),
+                mem_mb=scenario_job_resource("sky", "mem_mb", _name),
+                cpus_per_task=scenario_job_resource("sky", "cpus_per_task", _name),
+            params:
+                code=code_digest("sky_geometry.py"),
+                tracks=_jobs,
+            script:
+                "../scripts/sky_geometry.py"
+
+        workflow.ruleorder(_rule_name, "sky")
 
 
 # The analyst's pictures of a site's sky (lunarnav.report.plots.sky): the sky plot (azimuth/elevation

@@ -109,7 +109,7 @@ properties:
   track_jobs:
     description: >-
       one of track, scenario (track: one workflow job per track for each of the rules
-      tracks, noise, lincov, cube and figures; scenario: one job per scenario for each, its
+      tracks, noise, lincov, cube, figures and sky; scenario: one job per scenario for each, its
       tracks one after the other) -- the files are the same either way; such a job spends
       most of its 2-3 s CPU on its start-up (Snakemake's spawn, the interpreter, the
       library's imports), so on a workstation one job per scenario saves half of those

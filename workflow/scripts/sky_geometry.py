@@ -5,6 +5,9 @@ config block along the track (:func:`lunarnav.sky.geometry.sky_geometry`,
 :func:`lunarnav.io.products.sky_dataset`), and one row per source of visibility
 (:func:`lunarnav.report.plots.sky.visibility_figure`).
 
+With config ``track_jobs: scenario`` rule ``sky_of_<scenario>`` writes every track of a sky
+scenario in one job, each as this rule's job would (:func:`_helpers.track_jobs`).
+
 Outside Snakemake, with the rule's own input, output and params (:func:`_helpers.mock_snakemake`)::
 
     python workflow/scripts/sky_geometry.py scenario=south-pole-earth-up track=circle-south-pole
@@ -29,6 +32,11 @@ from lunarnav.study import sky_config as sky_scenario  # noqa: E402
 
 def main(job):
     log = _helpers.configure_logging(job)
+    for one in _helpers.track_jobs(job):  # one track, or each of a scenario's one job
+        write_sky(one, log)
+
+
+def write_sky(job, log):
     p = job.params.track
     track = lscen.track_from_params(p)
     sources = sky_scenario.sky_sources(job.params.sky)
