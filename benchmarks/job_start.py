@@ -18,8 +18,8 @@ where ``median_s``/``min_s`` are the wall time of the imports, ``cpu_s`` the med
 (user + system) of the whole child process, interpreter start included, and ``heavy`` the
 heavy third-party libraries the imports loaded (of :data:`HEAVY`: numba, scipy, skyfield,
 xarray, matplotlib; ``-`` for none), and a total over the scripts (with ``--vs``: both medians
-and their ratio, for the scripts both checkouts have). Timings are printed, never asserted: they depend on the machine
-and its load (quote medians; compare two checkouts in the same run of the machine).
+and their ratio, for the scripts both checkouts have). Timings are printed, never asserted:
+they depend on the machine and its load (quote medians; compare two checkouts in the same run of the machine).
 """
 
 import argparse
