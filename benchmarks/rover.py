@@ -7,7 +7,7 @@ Run ``python benchmarks/rover.py`` (option ``--hours``). Prints
   (``rover-paper``, ``rover-south-pole``: covariance analysis, 6 h at 1 Hz, the Sun from
   the ephemeris), and the smoother's extra cost on one of them
   (``smoother architecture=<a> seconds_filter=.. seconds_filter_and_smoother=..``);
-* ``anchor`` lines, theirs beside ours (:mod:`lunarnav.study.rover_anchors`).
+* ``anchor`` lines, theirs beside ours (:mod:`lunarnav.study.rover_anchor_runs`).
 
 Compilation is excluded by a warm-up run. Timings are printed, never asserted; on a loaded
 machine they are not final.
@@ -25,7 +25,7 @@ from lunarnav.aiding.filter import covariance
 from lunarnav.aiding.trades import trades
 from lunarnav.core import tracks
 from lunarnav.study import aiding_config as acfg
-from lunarnav.study import rover_anchors
+from lunarnav.study import rover_anchor_runs
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -79,7 +79,7 @@ def main(argv=None):
     print(
         f"smoother architecture={arch} seconds_filter={t1 - t0:.2f} seconds_filter_and_smoother={t2 - t1:.2f}"
     )
-    for row in rover_anchors.anchor_rows():
+    for row in rover_anchor_runs.anchor_rows():
         print(
             f'anchor {row["anchor"]} architecture={row["architecture"]} theirs="{row["theirs"]}" '
             f"ours_3sigma_end_m={row['ours_3sigma_end_m']:.4g} "

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from lunarnav.aiding.filter import covariance
+from lunarnav.aiding import montecarlo
+from lunarnav.aiding.filter import consistency, covariance
 from lunarnav.aiding.models import measurements as M
 from lunarnav.aiding.models import sources as S
 from lunarnav.aiding.montecarlo import runner as mc_
@@ -227,12 +228,20 @@ def test_bad_interval_is_one_line():
         covariance.covariance(tr, PAPER, [S.earth_source(tr)], links=_links(earth=dict(interval=1.5)))
 
 
+@pytest.mark.parametrize("band", [mc_.nees_band, consistency.nees_band, montecarlo.nees_band])
 @pytest.mark.parametrize("n_hist, dof", [(1, 2), (100, 2), (100, 3), (20, 1)])
-def test_nees_band_is_the_chi_square_quantiles_of_scipy_stats(n_hist, dof):
-    lo, hi = mc_.nees_band(n_hist, dof)
+def test_nees_band_is_the_chi_square_quantiles_of_scipy_stats(band, n_hist, dof):
+    lo, hi = band(n_hist, dof)
     n = n_hist * dof
     assert lo == pytest.approx(chi2.ppf(0.025, n) / n_hist, rel=1e-12)
     assert hi == pytest.approx(chi2.ppf(0.975, n) / n_hist, rel=1e-12)
+
+
+@pytest.mark.parametrize("dof", [1, 2, 9, 99])
+def test_chi2_quantile_is_scipy_stats_chi2_ppf(dof):
+    """The reports' band of a Monte Carlo std (report.markdown) took scipy.stats' ppf before."""
+    for q in (0.025, 0.5, 0.975):
+        assert consistency.chi2_quantile(q, dof) == pytest.approx(chi2.ppf(q, dof), rel=1e-14)
 
 
 def test_observables_are_the_truth_measurement_plus_their_error_parts():

@@ -13,7 +13,7 @@ import pytest
 import xarray as xr
 
 from lunarnav.core import imu, strapdown, tracks
-from lunarnav.core.navigation_errors import history_statistics
+from lunarnav.core.error_statistics import history_statistics
 from lunarnav.io import archive, netcdf, products, storage
 from lunarnav.report import tables
 from lunarnav.study import recovery, replay

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from lunarnav.core import imu, strapdown, tracks
-from lunarnav.core.navigation_errors import history_statistics, horizontal
+from lunarnav.core.error_statistics import history_statistics
+from lunarnav.core.navigation_errors import horizontal
 
 
 def numpy_statistics(t, err, checkpoints):

@@ -6,7 +6,7 @@ import netCDF4
 import numpy as np
 import pytest
 
-from lunarnav.core import imu, navigation_errors
+from lunarnav.core import error_statistics, imu, navigation_errors
 from lunarnav.core.strapdown import StoredPropagation
 from lunarnav.io import archive, netcdf, products, storage
 from lunarnav.report.plots.errors import position_error_figure
@@ -51,7 +51,7 @@ def setup(tmp_path_factory):
             track.t,
             np.arange(track.t.size),
             part,
-            {n: navigation_errors.history_statistics(track.t, e, checks) for n, e in part.items()},
+            {n: error_statistics.history_statistics(track.t, e, checks) for n, e in part.items()},
             checks,
             imu.sample_errors(sc.imu, sc.seed, h),
             "surface",

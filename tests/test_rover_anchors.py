@@ -1,6 +1,7 @@
-"""The rover anchor cases run and put theirs beside ours (lunarnav.study.rover_anchors); their
-extras cases resolve. The published figures are not asserted against ours (nothing is tuned
-to them): the test checks the set-ups are what their sources describe."""
+"""The rover anchor cases (lunarnav.study.rover_anchors) run and put theirs beside ours
+(lunarnav.study.rover_anchor_runs); their extras cases resolve. The published figures are not
+asserted against ours (nothing is tuned to them): the test checks the set-ups are what their sources
+describe."""
 
 import math
 
@@ -12,6 +13,7 @@ from snakemake.utils import update_config
 from lunarnav.core import imu
 from lunarnav.core.constants import DEG, R_MOON
 from lunarnav.study import aiding_config as acfg
+from lunarnav.study import rover_anchor_runs
 from lunarnav.study import rover_anchors as RA
 
 
@@ -26,7 +28,7 @@ def test_anchor_set_ups_follow_their_sources():
 
 @pytest.mark.slow
 def test_anchor_rows_put_theirs_beside_ours():
-    rows = RA.anchor_rows()
+    rows = rover_anchor_runs.anchor_rows()
     assert {r["anchor"] for r in rows} == {"lrv-apollo16", "yutu"}
     for r in rows:
         assert r["theirs"] and r["source"].startswith("V:") and r["assumptions"].startswith("U:")

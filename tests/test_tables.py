@@ -10,8 +10,8 @@ import xarray as xr
 
 from lunarnav.core import paper, tracks
 from lunarnav.core.constants import HOUR, KM
+from lunarnav.core.error_statistics import history_statistics
 from lunarnav.core.frames import ENU
-from lunarnav.core.navigation_errors import history_statistics
 from lunarnav.io import products
 from lunarnav.report import markdown as report
 from lunarnav.report import tables as T

@@ -12,7 +12,7 @@ import json
 import numpy as np
 import pandas as pd
 
-from lunarnav.aiding.montecarlo import nees_band
+from lunarnav.aiding.filter.consistency import nees_band
 from lunarnav.aiding.trades.trades import (
     CLOSED_LOOP_FRACTION,
     MIN_DISTANCE_M,
@@ -26,7 +26,7 @@ from lunarnav.io.netcdf import elapsed_seconds
 from lunarnav.report.sky_availability import terrain_label
 from lunarnav.report.table_writer import to_markdown
 from lunarnav.report.tables import checkpoint_label
-from lunarnav.study.aiding_config import start_label
+from lunarnav.study.case_labels import start_label
 from lunarnav.study.rover_anchors import SCORECARD_LINES
 
 __all__ = [

@@ -18,8 +18,8 @@ from __future__ import annotations
 import math
 
 import pandas as pd
-from scipy.stats import chi2
 
+from lunarnav.aiding.filter.consistency import chi2_quantile
 from lunarnav.core.constants import HOUR, KM, R_MOON
 from lunarnav.core.navigation_errors import axis_label
 from lunarnav.core.paper import (
@@ -43,7 +43,7 @@ from lunarnav.report.tables import (
     lincov_comparison,
     summary_markdown,
 )
-from lunarnav.study.aiding_sensitivity import changes_label
+from lunarnav.study.case_labels import changes_label
 from lunarnav.study.plausibility import speed_warnings
 from lunarnav.study.scenario import scenario_from_resolved
 
@@ -310,7 +310,7 @@ def lincov_markdown(comparison, budget, top=3):
     times = _list_text([_hours_text(h) for h in dict.fromkeys(c["time_h"])]) if len(c) else "-"
     band = None
     if n > 1:
-        band = tuple(math.sqrt(chi2.ppf(q, n - 1) / (n - 1)) for q in (0.025, 0.975))
+        band = tuple(math.sqrt(chi2_quantile(q, n - 1) / (n - 1)) for q in (0.025, 0.975))
         inside = (c["ratio"] >= band[0]) & (c["ratio"] <= band[1])
         c["in_band"] = ["yes" if ok else "**no**" for ok in inside]
     cols = ["track", "axis", "time", "lincov_sigma_m", "mc_std_m", "ratio"]

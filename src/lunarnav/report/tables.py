@@ -169,7 +169,7 @@ def cube_statistics(cube, name="position_error"):
         ``time_of_max`` [s] (n_hist, 3), ``at_checkpoint`` (n_hist, n_checks, 3) and, for
         the position, ``horizontal_max`` and ``horizontal_time_of_max`` (n_hist,); as
         computed at the full IMU rate by the propagation
-        (:func:`lunarnav.core.navigation_errors.history_statistics`).
+        (:func:`lunarnav.core.error_statistics.history_statistics`).
     """
     enu = list(ENU)
     out = {

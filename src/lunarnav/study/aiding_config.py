@@ -46,6 +46,7 @@ from lunarnav.study import config as _config
 from lunarnav.study import rover_start as _rover_start
 from lunarnav.study import scenario as _scenario
 from lunarnav.study import sky_config
+from lunarnav.study.case_labels import INITIAL_KEYS, start_label
 from lunarnav.terrain import drape as _drape
 
 __all__ = [
@@ -87,13 +88,6 @@ LINK_KEYS = {
     "sat_clock_m": ("clock_sigma", 1.0),
     "sat_clock_tau_s": ("clock_tau", 1.0),
     "sat_clock_growth_m_sqrt_h": ("clock_growth", 1.0 / np.sqrt(HOUR)),
-}
-#: Initial-knowledge keys of a case -> (keyword of the aided filter, factor to SI).
-INITIAL_KEYS = {
-    "initial_position_sigma_m": ("initial_position_sigma", 1.0),
-    "initial_velocity_sigma_m_s": ("initial_velocity_sigma", 1.0),
-    "initial_attitude_sigma_deg": ("initial_attitude_sigma", DEG),
-    "initial_heading_sigma_deg": ("initial_heading_sigma", DEG),
 }
 #: Initial-knowledge keys -> the part of the start they set (:mod:`lunarnav.study.rover_start`).
 INITIAL_PARTS = dict(zip(INITIAL_KEYS, _rover_start.PARTS))
@@ -706,18 +700,6 @@ def case_start(params, track, model, sensors=None, architecture=None):
         f"config.aiding.cases.{params['name']}",
         alignment_s=float(params["alignment_s"]),
     )
-
-
-def start_label(params, architecture=None):
-    """Which start a case's product used for ``architecture``, in words: the honest start's line
-    (stored in the product params' ``start``, by architecture), ``known (exact: the paper's
-    start)``, or the configured sigmas."""
-    if params.get("start"):
-        return params["start"].get(architecture, "")
-    vals = {k: float(params.get(k, 0.0)) for k in INITIAL_KEYS}
-    if not any(vals.values()):
-        return "known (exact: the paper's start)"
-    return "configured: " + ", ".join(f"{k.removeprefix('initial_')} {v:g}" for k, v in vals.items() if v)
 
 
 def start_keywords(start):

@@ -18,15 +18,15 @@ import pandas as pd
 from lunarnav.aiding.trades import trades as _trades
 from lunarnav.study import aiding_config as _acfg
 from lunarnav.study import scenario as _scenario
+from lunarnav.study.case_labels import changes_label
 
 __all__ = ["SENSITIVITY_COLUMNS", "changes_label", "sensitivity_table"]
 
-#: Columns of the table: the variant, its changed keys (:func:`changes_label`), what was
-#: run, the horizontal 1-sigma and 3-sigma (sqrt(sigma_e^2 + sigma_n^2)) and its east/north
-#: parts at ``at_s`` [m], the ratio of the horizontal sigma to the first variant's
-#: ("as configured"), and the worst horizontal 3-sigma against the distance driven up to
-#: ``at_s`` [%] with the distance driven there [m] (NaN where the rover drives less than
-#: MIN_DISTANCE_M or has no distance).
+#: Columns of the table: the variant, its changed keys (:func:`~lunarnav.study.case_labels.changes_label`),
+#: what was run, the horizontal 1-sigma and 3-sigma (sqrt(sigma_e^2 + sigma_n^2)) and its east/north parts
+#: at ``at_s`` [m], the ratio of the horizontal sigma to the first variant's ("as configured"), and the
+#: worst horizontal 3-sigma against the distance driven up to ``at_s`` [%] with the distance driven there
+#: [m] (NaN where the rover drives less than MIN_DISTANCE_M or has no distance).
 SENSITIVITY_COLUMNS = (
     "variant",
     "changes",
@@ -69,15 +69,6 @@ def _sigma_at(params, architecture, track_name, at_s):
         fig = _trades.distance_figures(h3, np.asarray(res.distance, float)[: i + 1], None)
         worst = fig["horizontal_3sigma_worst_percent_of_distance"], 1000.0 * fig["worst_percent_distance_km"]
     return res.position_sigma[i], worst
-
-
-def changes_label(overrides):
-    """The changed keys of a variant as one string, ``key=value`` joined by ``; `` in key order
-    (``""`` for the case as configured), e.g. ``beacon.north_km=0; links.relay.bias_m=10``."""
-    return "; ".join(
-        f"{k}={overrides[k]:g}" if not isinstance(overrides[k], str) else f"{k}={overrides[k]}"
-        for k in sorted(overrides)
-    )
 
 
 def sensitivity_table(variants, architecture, at_s, track=None, changes=None):

@@ -4,28 +4,20 @@ Each :class:`Anchor` is a published figure ("theirs") and a set-up of ours -- a 
 (a preset with stated overrides), rover sensors and an epoch for the Sun -- run through the
 aided covariance analysis (:func:`lunarnav.aiding.filter.covariance.covariance`). Nothing is tuned
 to hit their number: every choice not in the source is named in ``assumptions`` (U).
-:func:`anchor_rows` gives one "theirs vs ours" row per anchor and architecture
-(``benchmarks/rover.py`` prints them with their cost). The same set-ups are opt-in aiding
-cases of ``config/extras.yaml`` (``lrv-apollo16``, ``yutu``).
+:func:`lunarnav.study.rover_anchor_runs.anchor_rows` gives one "theirs vs ours" row per anchor
+and architecture (``benchmarks/rover.py`` prints them with their cost); apart, so the report
+jobs drawing :data:`SCORECARD_LINES` load neither the aided filter nor the sky. The same
+set-ups are opt-in aiding cases of ``config/extras.yaml`` (``lrv-apollo16``, ``yutu``).
 """
 
 from __future__ import annotations
 
-import dataclasses
-import time
 from dataclasses import dataclass
 
-import numpy as np
-
-from lunarnav.aiding.filter import covariance as _covariance
-from lunarnav.aiding.models import rover as _rover
-from lunarnav.aiding.trades import trades as _trades
-from lunarnav.core import imu as _imu
 from lunarnav.core import tracks as _tracks
 from lunarnav.core.constants import DEG, R_MOON
-from lunarnav.sky import geometry as _sky
 
-__all__ = ["ANCHORS", "SCORECARD_LINES", "Anchor", "ScorecardLine", "anchor_rows"]
+__all__ = ["ANCHORS", "SCORECARD_LINES", "Anchor", "ScorecardLine"]
 
 
 @dataclass(frozen=True)
@@ -122,43 +114,3 @@ SCORECARD_LINES = (
     ScorecardLine("600 m per traverse (Apollo 16 LRV plan)", _SOURCE["lrv-apollo16"], metres=600.0),
     ScorecardLine("5 m (JPL LunarNav goal, 3 sigma)", "V: JPL LunarNav", metres=5.0),
 )
-
-
-def anchor_rows(anchors=ANCHORS):
-    """One "theirs vs ours" row per anchor and architecture.
-
-    Returns
-    -------
-    list of dict
-        ``anchor, architecture, theirs, source, distance_km, ours_3sigma_end_m,
-        ours_percent_of_distance, assumptions, seconds`` (wall time of the covariance run).
-    """
-    rows = []
-    for a in anchors:
-        t = _tracks.time_grid(a.track.duration, 1.0)
-        track = _tracks.make_track(a.track, t)
-        model = _imu.resolve_imu(a.imu)
-        spec = _sky.SourceSpec(name="sun", kind="sun", mask=-0.5 * np.pi)
-        el = _sky.sky_geometry(track, a.epoch, [spec])["sun"].elevation
-        d = _trades.distance_driven(track)[-1]
-        for arch in a.architectures:
-            sensors = _trades.parse_architecture(arch).sensors
-            rv = dataclasses.replace(_rover.RoverSensors(), sensors=sensors, sun_elevation=el)
-            t0 = time.perf_counter()
-            cov = _covariance.covariance(track, model, (), rover=rv)
-            secs = time.perf_counter() - t0
-            h3 = 3.0 * float(np.hypot(*cov.position_sigma[-1, :2]))
-            rows.append(
-                {
-                    "anchor": a.name,
-                    "architecture": arch,
-                    "theirs": a.theirs,
-                    "source": a.source,
-                    "distance_km": d / 1000.0,
-                    "ours_3sigma_end_m": h3,
-                    "ours_percent_of_distance": 100.0 * h3 / d,
-                    "assumptions": a.assumptions,
-                    "seconds": secs,
-                }
-            )
-    return rows

@@ -4,7 +4,7 @@
 :func:`lunarnav.core.strapdown.propagate_stored` (every history is bit-identical whatever the
 chunking): the compiled kernel writes only the errors at the stored time step and folds every
 full-rate sample into each history's statistics (those of
-:func:`lunarnav.core.navigation_errors.history_statistics`, bit for bit), so no full-rate array
+:func:`lunarnav.core.error_statistics.history_statistics`, bit for bit), so no full-rate array
 is ever made. Memory: the batch at the stored step.
 :func:`write_batch` archives it (:func:`lunarnav.io.archive.write_batch`).
 """
