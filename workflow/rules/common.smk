@@ -468,7 +468,7 @@ def sky_outputs():
 
 
 def sky_block(wildcards):
-    """The sky block of rule sky: the scenario's own terrain: key (the global block if it has none)."""
+    """The sky block a sky job reads, with the scenario's own terrain key (else the global block's)."""
     return STUDY.scenario_sky[wildcards.scenario]
 
 
