@@ -176,7 +176,7 @@ def parallax_windows(far, C, observer):
     dirs = np.cos(far.azimuth)[:, None] * far.C_mn[:, 1] + np.sin(far.azimuth)[:, None] * far.C_mn[:, 0]
     e = dirs @ C
     g = np.mod(np.arctan2(e[..., 0], e[..., 1]), 2.0 * math.pi)
-    gs = np.sort(g, axis=-1)
+    gs = np.sort(g, axis=-1, kind="stable")  # the same values; a rotation: two runs
     gap = np.maximum(np.max(np.diff(gs, axis=-1), axis=-1), gs[:, 0] + 2.0 * math.pi - gs[:, -1])
     rho = (R_MOON - RELIEF_LOW) * math.sin(far.r_near / R_MOON)
     shift = np.empty(len(C))
@@ -348,20 +348,27 @@ class _Columns:
         self._window = [None] * len(sites)
         self._ranges = [None] * len(sites)  # the near range samples (views of one grid)
         self._scratch = {}  # near rays of the current query {j: (bins, elevation, reach)}, then dropped
-        # the same of ensure_near_pairs: (row of (j, bin) or -1 (n_masks, n_az), elevation, reach)
+        # the same of ensure_near_pairs: (sorted keys j n_az + bin of its rows, elevation, reach)
         self._batch = None
         # the masks' frames and observers stacked for the batched kernels
         self._up = np.ascontiguousarray([s[2][:, 2] for s in sites], dtype=float).reshape(-1, 3)
         self._east = np.ascontiguousarray([s[2][:, 0] for s in sites], dtype=float).reshape(-1, 3)
         self._north = np.ascontiguousarray([s[2][:, 1] for s in sites], dtype=float).reshape(-1, 3)
+        self._C = np.ascontiguousarray([s[2] for s in sites], dtype=float).reshape(-1, 3, 3)
         self._H0 = R_MOON + np.asarray(heights, dtype=float) + option.height
         self._nr = np.array([self.n_near(j) for j in range(len(sites))], dtype=np.int64)
         self._anchor = np.array([s[3] for s in sites], dtype=np.int64)
         self._full = self._anchor < 0
         self.sources = option.stack.describe()
         self.far_bound = np.full((len(sites), n_az), np.nan)  # far_bounds (NaN: not asked yet)
-        self._rays = [None] * len(anchors)  # per anchor: its rays' height_bound.ray_bounds
+        # the masks' parallax windows stacked (row j set once _window[j] is) and their widths
+        # 3 shift + gap + slack (far_bounds); per anchor its rays' height_bound.ray_bounds
+        self._g = np.empty((len(sites), n_az))
+        self._width = np.full(len(sites), np.nan)
+        self._rays = np.empty((len(anchors), n_az))
+        self._rays_done = np.zeros(len(anchors), dtype=bool)
         self._blocks = None
+        self._last_source = None  # _source_angles' last (position, azimuth, elevation, distance)
 
     def _near(self, j, cols):
         lat, lon, C = self.sites[j][:3]
@@ -376,12 +383,19 @@ class _Columns:
             and np.array_equal(kept[0][np.minimum(pos, len(kept[0]) - 1)], cols)
         ):
             el, reach = kept[1][pos], kept[2][pos]  # the rays ensure_near_many has just computed
-        elif self._batch is not None and np.all(self._batch[0][j, cols] >= 0):
-            rows = self._batch[0][j, cols]  # those ensure_near_pairs has just computed
+        elif self._batch is not None and len(self._batch[0]) and self._in_batch(j, cols):
+            rows = np.searchsorted(self._batch[0], j * self.n_az + cols)  # those ensure_near_pairs computed
             el, reach = self._batch[1][rows, : len(rng)], self._batch[2][rows]
         else:
             el, reach = near_rays(o.stack, C, R_MOON + self.heights[j] + o.height, az, rng)
         return HorizonMask(lat, lon, o.height, self.heights[j], C, az, rng, el, reach, self.sources)
+
+    def _in_batch(self, j, cols):
+        """Whether ensure_near_pairs' last batch holds every column ``cols`` of mask j."""
+        keys = self._batch[0]
+        want = j * self.n_az + np.asarray(cols, dtype=np.int64)
+        pos = np.minimum(np.searchsorted(keys, want), len(keys) - 1)
+        return bool(np.array_equal(keys[pos], want))
 
     def _geometry(self, j):
         if self._window[j] is None:
@@ -395,13 +409,13 @@ class _Columns:
         for j in todo:
             groups.setdefault(self.sites[j][3], []).append(j)
         for a, group in groups.items():
-            C = np.stack([self.sites[j][2] for j in group])
-            obs = np.stack(
-                [(R_MOON + self.heights[j] + self.option.height) * self.sites[j][2][:, 2] for j in group]
-            )
+            C = self._C[group]
+            obs = self._H0[group][:, None] * self._up[group]
             g, shift, gap = parallax_windows(self.anchors[a], C, obs)
+            self._g[group] = g
+            self._width[group] = 3.0 * shift + gap + _SLACK
             for m, j in enumerate(group):
-                self._window[j] = (obs[m], g[m], float(shift[m]), float(gap[m]))
+                self._window[j] = (obs[m], self._g[j], float(shift[m]), float(gap[m]))
 
     def compute_many(self, need):
         """Columns of several masks, ``need`` {j: bin indices}: {j: (elevation (m, n_r), reach (m,))}.
@@ -530,9 +544,7 @@ class _Columns:
         h = el[np.arange(len(j)), np.maximum(reach - 1, 0)]
         self.near_horizon[j, b] = h
         self._have_near[j, b] = True
-        rows = np.full(self._have_near.shape, -1, dtype=np.int64)
-        rows[j, b] = np.arange(len(j))
-        self._batch = (rows, el, reach)
+        self._batch = (j * self.n_az + b, el, reach)  # np.nonzero's order: the keys ascend
         full = self._full[j]
         self.horizon[j[full], b[full]] = h[full]
         self._have[j[full], b[full]] = True
@@ -592,18 +604,15 @@ class _Columns:
         j, b, anchor = j[~none], b[~none], anchor[~none]
         if not len(j):
             return self.far_bound
-        masks, row = np.unique(j, return_inverse=True)
-        anchors, arow = np.unique(anchor, return_inverse=True)
-        self._geometries(masks.tolist())
-        g = np.stack([self._window[m][1] for m in masks])
-        width = np.array([3.0 * self._window[m][2] + self._window[m][3] + _SLACK for m in masks])
-        values = np.stack([self._ray_bound(int(a)) for a in anchors])
-        self.far_bound[j, b] = _window_max_pairs(g, width, values, row, arow, self.azimuth[b])
+        self._geometries(np.unique(j).tolist())
+        for a in np.unique(anchor).tolist():
+            self._ray_bound(a)
+        self.far_bound[j, b] = _window_max_pairs(self._g, self._width, self._rays, j, anchor, self.azimuth[b])
         return self.far_bound
 
     def _ray_bound(self, a):
         """:func:`lunarnav.terrain.height_bound.ray_bounds` of anchor a for all its masks (kept)."""
-        if self._rays[a] is None:
+        if not self._rays_done[a]:
             far = self.anchors[a]
             js = np.flatnonzero(self._anchor == a).tolist()
             H0 = min(R_MOON + self.heights[j] + self.option.height for j in js)
@@ -617,6 +626,7 @@ class _Columns:
                 H0,
                 tau,
             )
+            self._rays_done[a] = True
         return self._rays[a]
 
     def _height_blocks(self):
@@ -823,9 +833,8 @@ def blocked(tm: TrackMasks, option: TerrainOption, kind, r_src_m, ground_distanc
         r_src_m = r_src_m * ((norm[0] + h[0]) / norm[0])
     disc = option.disc if kind in _RADII else "centre"
     if ground_distance is None:  # a source at infinity: every sample against its mask's horizon at once
-        d = r_src_m - tm.observers[tm.index]
-        az, el = _angles(tm, d)
-        radius = apparent_radius(_RADII[kind], np.linalg.norm(d, axis=-1)) if kind in _RADII else 0.0
+        az, el, dist = _source_angles(tm, r_src_m)
+        radius = apparent_radius(_RADII[kind], dist) if kind in _RADII else 0.0
         return _below_horizon(tm, az, el - margin, disc, radius)
     out = np.zeros(len(tm.index), dtype=bool)
     cols = tm.columns
@@ -868,6 +877,20 @@ def blocked(tm: TrackMasks, option: TerrainOption, kind, r_src_m, ground_distanc
     return out
 
 
+def _source_angles(tm, r_src_m):
+    """Azimuth, elevation (:func:`_angles`) and distance [m] of the source at ``r_src_m`` (n, 3) from
+    each sample's mask observer; the last source's kept (the Sun's three tests read the same)."""
+    cols = tm.columns
+    last = cols._last_source
+    if last is not None and last[0].shape == r_src_m.shape and np.array_equal(last[0], r_src_m):
+        return last[1:]
+    d = r_src_m - tm.observers[tm.index]
+    az, el = _angles(tm, d)
+    dist = np.linalg.norm(d, axis=-1)
+    cols._last_source = (r_src_m.copy(), az, el, dist)
+    return az, el, dist
+
+
 def _angles(tm, d):
     """Azimuth [0, 2 pi) and elevation [rad] of directions ``d`` (n, 3), each sample in its mask's
     frame (:func:`lunarnav.terrain.visibility.angles` on each mask's samples)."""
@@ -877,6 +900,19 @@ def _angles(tm, d):
     az = np.mod(np.arctan2(e[:, 0], e[:, 1]), 2.0 * np.pi)
     el = np.arctan2(e[:, 2], np.hypot(e[:, 0], e[:, 1]))
     return az, el
+
+
+def _per_mask(index, keep, i0, i1):
+    """{j: the bins ``i0`` then ``i1`` of the samples ``keep`` mask j serves} (``index`` non-decreasing)."""
+    idx = np.flatnonzero(keep)
+    if not len(idx):
+        return {}
+    js = index[idx]
+    cut = np.flatnonzero(np.diff(js)) + 1
+    starts = np.concatenate([[0], cut])
+    ends = np.concatenate([cut, [len(idx)]])
+    spans = zip(starts.tolist(), ends.tolist())
+    return {int(js[a]): np.concatenate([i0[idx[a:b]], i1[idx[a:b]]]) for a, b in spans}
 
 
 def _below_horizon(tm, azimuth, elevation, disc, radius):
@@ -906,13 +942,7 @@ def _below_horizon(tm, azimuth, elevation, disc, radius):
     hb1 = np.maximum(h[ir, a1], U[ir, a1])
     rest[rest] = ~(top[rest] >= (1.0 - w[rest]) * hb0 + w[rest] * hb1)
     # the rest against the whole masks, only the bins those samples read
-    cols.ensure_many(
-        {
-            j: np.concatenate([i0[sel][rest[sel]], i1[sel][rest[sel]]])
-            for j, sel in tm.slices()
-            if rest[sel].any()
-        }
-    )
+    cols.ensure_many(_per_mask(tm.index, rest, i0, i1))
     cols._drop()
     h = cols.horizon
     below[rest] = (

@@ -25,7 +25,6 @@ the sky's masks, :meth:`lunarnav.sky.terrain_masks._Columns.far_bounds`).
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
@@ -195,19 +194,32 @@ class HeightBlocks:
         self.radius = np.ascontiguousarray(np.concatenate(radii)[order])
 
 
-@functools.lru_cache(maxsize=8)
-def _cached(stack, lat_q, lon_q, reach_q):
-    c = np.array([math.cos(lat_q) * math.cos(lon_q), math.cos(lat_q) * math.sin(lon_q), math.sin(lat_q)])
-    return HeightBlocks(stack, c, reach_q + 0.02)  # the centre is within 0.01 rad of the asked one
+#: The regions built so far per stack, ``(centre, reach, HeightBlocks)``, newest last (at most
+#: ``_KEEP`` per stack): the blocks depend on the DEM, not on the track asking.
+_BUILT: dict = {}
+_KEEP = 8
 
 
 def height_blocks(stack, centre, reach) -> HeightBlocks:
-    """The :class:`HeightBlocks` of ``stack`` within ``reach`` [rad] of the unit vector ``centre``
-    (kept per stack and region: the centre rounded to 0.01 rad, the reach up to 0.05 rad)."""
+    """The :class:`HeightBlocks` of ``stack`` holding every block within ``reach`` [rad] of the unit
+    vector ``centre``: a region built before that holds this one (its centre within its reach less
+    ``reach``), else a new one about the centre rounded to 0.005 rad, its reach up to 0.05 rad and
+    0.02 rad of margin. More blocks than asked change no bound of :func:`ray_bounds` (a block its
+    rays do not cross at their arcs raises none), so any region holding the asked one serves.
+    """
     centre = np.asarray(centre, float) / np.linalg.norm(centre)
+    built = _BUILT.setdefault(stack, [])
+    for c0, r0, blocks in reversed(built):
+        if math.acos(min(max(float(c0 @ centre), -1.0), 1.0)) + reach <= r0 - 1e-9:
+            return blocks
     lat = round(math.asin(max(min(float(centre[2]), 1.0), -1.0)) / 0.005) * 0.005
     lon = round(math.atan2(float(centre[1]), float(centre[0])) / 0.005) * 0.005
-    return _cached(stack, lat, lon, math.ceil(reach / 0.05) * 0.05)
+    c = np.array([math.cos(lat) * math.cos(lon), math.cos(lat) * math.sin(lon), math.sin(lat)])
+    r = math.ceil(reach / 0.05) * 0.05 + 0.02  # the centre is within 0.01 rad of the asked one
+    blocks = HeightBlocks(stack, c, r)
+    built.append((c, r, blocks))
+    del built[:-_KEEP]
+    return blocks
 
 
 @njit(cache=True)
