@@ -71,7 +71,7 @@ from lunarnav.terrain.farfield import (
 from lunarnav.terrain.grid import lat_lon
 from lunarnav.terrain.height_bound import height_blocks, ray_bounds
 from lunarnav.terrain.horizon import N_AZIMUTH, HorizonMask, azimuth_bins
-from lunarnav.terrain.visibility import DISCS, angles, apparent_radius, blocked_by_terrain
+from lunarnav.terrain.visibility import DISCS, apparent_radius, blocked_by_terrain
 
 __all__ = [
     "TerrainOption",
@@ -369,6 +369,8 @@ class _Columns:
         self._rays_done = np.zeros(len(anchors), dtype=bool)
         self._blocks = None
         self._last_source = None  # _source_angles' last (position, azimuth, elevation, distance)
+        self._far_start = None  # far_start()
+        self._by_length = None  # by_length()
 
     def _near(self, j, cols):
         lat, lon, C = self.sites[j][:3]
@@ -646,6 +648,35 @@ class _Columns:
         mark[np.asarray(cols, dtype=np.int64)] = True
         return np.flatnonzero(mark)
 
+    def by_length(self, points, n):
+        """The masks grouped by how many samples they serve (mask j: ``points[j]`` up to the next,
+        the last up to ``n``): per length k, the samples (m, k) of its m masks and their frames (m, 3, 3).
+        """
+        if self._by_length is None:
+            ends = np.append(points[1:], n)
+            lengths = ends - points
+            groups = []
+            for k in np.unique(lengths).tolist():
+                js = np.flatnonzero(lengths == k)
+                groups.append((points[js][:, None] + np.arange(k), self._C[js]))
+            self._by_length = groups
+        return self._by_length
+
+    def far_start(self):
+        """(n_masks,) [m] each mask's first range sample beyond its near field (``inf``: none).
+
+        A target at ground distance d reads mask j's profile past its near field exactly when
+        ``d`` is beyond it (``searchsorted(range, d, "left") - 1 >= n_near(j)``).
+        """
+        if self._far_start is None:
+            start = np.full(len(self.sites), math.inf)
+            for j in range(len(self.sites)):
+                rg = self.ranges(j)
+                if len(rg) > self.n_near(j):
+                    start[j] = rg[self.n_near(j)]
+            self._far_start = start
+        return self._far_start
+
     def n_near(self, j):
         """The number of mask j's near range samples."""
         return len(self._near_ranges(j))
@@ -836,44 +867,44 @@ def blocked(tm: TrackMasks, option: TerrainOption, kind, r_src_m, ground_distanc
         az, el, dist = _source_angles(tm, r_src_m)
         radius = apparent_radius(_RADII[kind], dist) if kind in _RADII else 0.0
         return _below_horizon(tm, az, el - margin, disc, radius)
-    out = np.zeros(len(tm.index), dtype=bool)
+    # a surface source: against each mask's terrain in front of it, every sample at once first
     cols = tm.columns
-    for j, sel in tm.slices():  # a surface source: against each mask's terrain in front of it
-        m = tm.masks[j]
-        d = r_src_m[sel] - m.C_mn[:, 2] * m.observer_radius
-        az, el = angles(m, d)
-        radius = apparent_radius(_RADII[kind], np.linalg.norm(d, axis=-1)) if kind in _RADII else 0.0
-        radius = np.broadcast_to(np.asarray(radius, float), az.shape)
-        dist = np.asarray(ground_distance, float)[sel]
-        # beyond the near field the profile is the running maximum from the near horizon on
-        # (merge_far): at least the near horizon, at most it and the far bound (far_bounds).
-        # Below the one (the same interpolation, rounding monotonically) the source is
-        # blocked, above the other not, the same flags as against the whole profile
-        top = el - margin + (radius if disc == "limb" else 0.0)
-        i0, i1, w = azimuth_bins(az, m.azimuth[0], len(m.azimuth))
-        k = np.searchsorted(m.range, dist, side="left") - 1
-        far = k >= cols.n_near(j)
-        known = np.zeros(len(az), dtype=bool)
-        if far.any():
-            bins = cols._bins(np.concatenate([i0[far], i1[far]]))
-            cols.ensure_near_many({j: bins})
-            h = cols.near_horizon
-            a0, a1, wf = i0[far], i1[far], w[far]
-            low = top[far] < (1.0 - wf) * h[j, a0] + wf * h[j, a1]
-            high = np.zeros(len(low), dtype=bool)
-            if not low.all():
-                U = cols.far_bounds({j: cols._bins(np.concatenate([a0[~low], a1[~low]]))})
-                hb0 = np.maximum(h[j, a0[~low]], U[j, a0[~low]])
-                hb1 = np.maximum(h[j, a1[~low]], U[j, a1[~low]])
-                high[~low] = top[far][~low] >= (1.0 - wf[~low]) * hb0 + wf[~low] * hb1
-            out[sel][far] = low
-            known[far] = low | high
-        cols._drop()
-        keep = ~known
-        if keep.any():
-            out[sel][keep] = blocked_by_terrain(
-                m, az[keep], el[keep] - margin, disc=disc, radius=radius[keep], distance=dist[keep]
-            )
+    az, el, reach = _source_angles(tm, r_src_m)
+    radius = apparent_radius(_RADII[kind], reach) if kind in _RADII else np.zeros(len(az))
+    dist = np.asarray(ground_distance, float)
+    # beyond the near field the profile is the running maximum from the near horizon on
+    # (merge_far): at least the near horizon, at most it and the far bound (far_bounds).
+    # Below the one (the same interpolation, rounding monotonically) the source is
+    # blocked, above the other not, the same flags as against the whole profile
+    top = el - margin + (radius if disc == "limb" else 0.0)
+    i0, i1, w = azimuth_bins(az, cols.azimuth[0], cols.n_az)
+    far = dist > cols.far_start()[tm.index]  # beyond mask j's last near range sample
+    out = np.zeros(len(tm.index), dtype=bool)
+    known = np.zeros(len(az), dtype=bool)
+    if far.any():
+        jf, a0, a1, wf = tm.index[far], i0[far], i1[far], w[far]
+        cols.ensure_near_pairs(np.concatenate([jf, jf]), np.concatenate([a0, a1]))
+        h = cols.near_horizon
+        low = top[far] < (1.0 - wf) * h[jf, a0] + wf * h[jf, a1]
+        high = np.zeros(len(low), dtype=bool)
+        if not low.all():
+            r = ~low
+            U = cols.far_bound_pairs(np.concatenate([jf[r], jf[r]]), np.concatenate([a0[r], a1[r]]))
+            hb0 = np.maximum(h[jf[r], a0[r]], U[jf[r], a0[r]])
+            hb1 = np.maximum(h[jf[r], a1[r]], U[jf[r], a1[r]])
+            high[r] = top[far][r] >= (1.0 - wf[r]) * hb0 + wf[r] * hb1
+        out[far] = low
+        known[far] = low | high
+    cols._drop()
+    keep = ~known
+    for j, sel in tm.slices():  # the rest against each mask's whole profile
+        k = keep[sel]
+        if not k.any():
+            continue
+        ks = np.flatnonzero(k) + sel.start
+        out[ks] = blocked_by_terrain(
+            tm.masks[j], az[ks], el[ks] - margin, disc=disc, radius=radius[ks], distance=dist[ks]
+        )
     return out
 
 
@@ -895,8 +926,10 @@ def _angles(tm, d):
     """Azimuth [0, 2 pi) and elevation [rad] of directions ``d`` (n, 3), each sample in its mask's
     frame (:func:`lunarnav.terrain.visibility.angles` on each mask's samples)."""
     e = np.empty_like(d)
-    for j, sel in tm.slices():
-        e[sel] = d[sel] @ tm.masks[j].C_mn
+    # the masks serving as many samples k stacked: matmul multiplies each (k, 3) by its (3, 3)
+    # as the product of the two alone (the same call per matrix of the stack)
+    for rows, C in tm.columns.by_length(tm.points, len(tm.index)):
+        e[rows] = np.matmul(d[rows], C)
     az = np.mod(np.arctan2(e[:, 0], e[:, 1]), 2.0 * np.pi)
     el = np.arctan2(e[:, 2], np.hypot(e[:, 0], e[:, 1]))
     return az, el
