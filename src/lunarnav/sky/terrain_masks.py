@@ -65,12 +65,12 @@ from lunarnav.terrain.farfield import (
     combine,
     moved,
     near_columns,
-    near_ranges,
+    near_count,
     near_rays,
 )
-from lunarnav.terrain.grid import lat_lon
+from lunarnav.terrain.grid import lat_lon, unit_vector
 from lunarnav.terrain.height_bound import height_blocks, ray_bounds
-from lunarnav.terrain.horizon import N_AZIMUTH, HorizonMask, azimuth_bins
+from lunarnav.terrain.horizon import N_AZIMUTH, HorizonMask, azimuth_bins, range_grid
 from lunarnav.terrain.visibility import DISCS, apparent_radius, blocked_by_terrain
 
 __all__ = [
@@ -346,7 +346,6 @@ class _Columns:
         self._have_near = np.zeros((len(sites), n_az), dtype=bool)
         self.near_profiles = [dict() for _ in sites]
         self._window = [None] * len(sites)
-        self._ranges = [None] * len(sites)  # the near range samples (views of one grid)
         self._scratch = {}  # near rays of the current query {j: (bins, elevation, reach)}, then dropped
         # the same of ensure_near_pairs: (sorted keys j n_az + bin of its rows, elevation, reach)
         self._batch = None
@@ -356,7 +355,10 @@ class _Columns:
         self._north = np.ascontiguousarray([s[2][:, 1] for s in sites], dtype=float).reshape(-1, 3)
         self._C = np.ascontiguousarray([s[2] for s in sites], dtype=float).reshape(-1, 3, 3)
         self._H0 = R_MOON + np.asarray(heights, dtype=float) + option.height
-        self._nr = np.array([self.n_near(j) for j in range(len(sites))], dtype=np.int64)
+        # the near range samples: farfield.near_ranges' of each mask's reach, views of one grid
+        self._grid = range_grid(option.stack)
+        reach_m = np.array([s[4] for s in sites], dtype=float)
+        self._nr = near_count(option.stack, reach_m).astype(np.int64)
         self._anchor = np.array([s[3] for s in sites], dtype=np.int64)
         self._full = self._anchor < 0
         self.sources = option.stack.describe()
@@ -527,10 +529,9 @@ class _Columns:
         :func:`lunarnav.terrain.farfield.near_columns`, each the ray
         :meth:`ensure_near_many` computes for it, bit for bit (the same per-ray arithmetic).
         """
-        need = np.zeros(self._have_near.shape, dtype=bool)
-        need[jj, bins] = True
-        need &= ~self._have_near
-        j, b = np.nonzero(need)
+        keys = np.asarray(jj, dtype=np.int64) * self.n_az + np.asarray(bins, dtype=np.int64)
+        keys = np.unique(keys[~self._have_near.reshape(-1)[keys]])  # the pairs not kept, ascending
+        j, b = keys // self.n_az, keys % self.n_az
         self._batch = None
         if not len(j):
             return
@@ -546,7 +547,7 @@ class _Columns:
         h = el[np.arange(len(j)), np.maximum(reach - 1, 0)]
         self.near_horizon[j, b] = h
         self._have_near[j, b] = True
-        self._batch = (j * self.n_az + b, el, reach)  # np.nonzero's order: the keys ascend
+        self._batch = (keys, el, reach)
         full = self._full[j]
         self.horizon[j[full], b[full]] = h[full]
         self._have[j[full], b[full]] = True
@@ -594,10 +595,9 @@ class _Columns:
         The same numbers as :meth:`far_bounds` pair by pair: the masks' windows
         (:func:`parallax_windows`) and their anchors' :meth:`_ray_bound` stacked.
         """
-        need = np.zeros(self.far_bound.shape, dtype=bool)
-        need[jj, bins] = True
-        need &= np.isnan(self.far_bound)
-        j, b = np.nonzero(need)
+        keys = np.asarray(jj, dtype=np.int64) * self.n_az + np.asarray(bins, dtype=np.int64)
+        keys = np.unique(keys[np.isnan(self.far_bound.reshape(-1)[keys])])  # not asked yet, ascending
+        j, b = keys // self.n_az, keys % self.n_az
         if not len(j):
             return self.far_bound
         anchor = self._anchor[j]
@@ -682,9 +682,7 @@ class _Columns:
         return len(self._near_ranges(j))
 
     def _near_ranges(self, j):
-        if self._ranges[j] is None:
-            self._ranges[j] = near_ranges(self.option.stack, self.sites[j][4])
-        return self._ranges[j]
+        return self._grid[: self._nr[j]]
 
     def ranges(self, j):
         """Mask j's range samples [m] (its near ones, then the anchor's far ones beyond)."""
@@ -815,13 +813,17 @@ def track_masks(option: TerrainOption, track, C_mn, n_azimuth=N_AZIMUTH) -> Trac
     u = np.asarray(track.r_m, float)
     u = np.ascontiguousarray(u / np.linalg.norm(u, axis=-1, keepdims=True))
     points = mask_points(u, float(option.spacing))
-    sites, anchors, heights = [], [], []
+    sites, anchors = [], []
     anchor = 0
-    for k in points:
-        lat, lon = lat_lon(u[k])
-        lat, lon = float(lat), float(lon)
+    lats, lons = lat_lon(u[points])
+    cov, heights, _ = option.stack.evaluate(unit_vector(lats, lons))  # each point's as stack.height
+    if not cov.all():
+        j = int(np.flatnonzero(~cov)[0])
+        option.stack.height(float(lats[j]), float(lons[j]), WHERE)  # says which point, and raises
+    heights = heights.tolist()
+    for j, k in enumerate(points.tolist()):
+        lat, lon = float(lats[j]), float(lons[j])
         C = np.asarray(C_mn[k], float)
-        heights.append(option.stack.height(lat, lon, WHERE)[0])
         if option.r_near is None:
             sites.append((lat, lon, C, -1, math.inf))
             continue
@@ -838,6 +840,7 @@ def track_masks(option: TerrainOption, track, C_mn, n_azimuth=N_AZIMUTH) -> Trac
                     C_mn=C,
                     n_azimuth=n_azimuth,
                     where=WHERE,
+                    h_site=heights[j],
                 )
             )
         # the near field reaches past everything the anchor's far field leaves out

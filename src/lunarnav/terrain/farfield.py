@@ -68,6 +68,7 @@ __all__ = [
     "moved",
     "near_rays",
     "near_columns",
+    "near_count",
     "azimuth_shift",
     "R_NEAR",
     "FAR_SPACING",
@@ -110,8 +111,9 @@ class FarField:
     points: np.ndarray  # (n_bands, n_az, 3) m
 
 
-def _site(stack, lat, lon, height, C_mn, where):
-    h_site, _ = stack.height(lat, lon, where)
+def _site(stack, lat, lon, height, C_mn, where, h_site=None):
+    if h_site is None:
+        h_site, _ = stack.height(lat, lon, where)
     C = frames.C_mn(lat, lon) if C_mn is None else np.asarray(C_mn, float)
     return h_site, C, R_MOON + h_site + height
 
@@ -155,10 +157,14 @@ def near_columns(stack, up, east, north, H0, az, n_r):
     )
 
 
+def near_count(stack, reach_m):
+    """The number of :func:`near_ranges`' samples for the reach(es) ``reach_m`` [m] (at least one)."""
+    return np.maximum(np.searchsorted(range_grid(stack), reach_m, side="right"), 1)
+
+
 def near_ranges(stack, reach_m):
     """The near field's range samples [m]: :func:`range_grid`'s up to ``reach_m`` (at least one)."""
-    rng = range_grid(stack)
-    return rng[: max(int(np.searchsorted(rng, reach_m, side="right")), 1)]
+    return range_grid(stack)[: int(near_count(stack, reach_m))]
 
 
 def _azimuths(n_azimuth):
@@ -186,6 +192,9 @@ def _far_grid(stack, r_near, max_range=None):
     """The far field's range samples [m] (:func:`range_grid`'s from ``r_near`` on) and the band resets."""
     rng = range_grid(stack) if max_range is None else range_grid(stack, max_range=max_range)
     rng = np.ascontiguousarray(rng[rng >= r_near])
+    # read-only as range_grid's own samples (the near rays'): the kernel has one specialisation
+    # to load per process, not a second for writable ranges (about 0.25 s of CPU each)
+    rng.setflags(write=False)
     band = np.floor(np.log(rng / r_near) / math.log(BAND_RATIO) + 1e-12).astype(np.int64)
     reset = np.concatenate([[True], band[1:] != band[:-1]])
     return rng, reset
@@ -254,9 +263,12 @@ class FarRays:
     bracket its sources' azimuths.
     """
 
-    def __init__(self, stack, lat, lon, height, r_near, *, C_mn=None, n_azimuth=720, where="terrain.site"):
+    def __init__(
+        self, stack, lat, lon, height, r_near, *, C_mn=None, n_azimuth=720, where="terrain.site", h_site=None
+    ):
         self.stack = stack
-        _, self.C_mn, self.H0 = _site(stack, lat, lon, height, C_mn, where)
+        # h_site: the terrain height [m] at the site if at hand (stack.height's)
+        _, self.C_mn, self.H0 = _site(stack, lat, lon, height, C_mn, where, h_site)
         self.observer = self.H0 * self.C_mn[:, 2]
         self.r_near = float(r_near)
         self.range, self._reset = _far_grid(stack, r_near)
