@@ -65,13 +65,13 @@ from lunarnav.terrain.farfield import (
     combine,
     moved,
     near_columns,
-    near_ranges,
+    near_count,
     near_rays,
 )
-from lunarnav.terrain.grid import lat_lon
+from lunarnav.terrain.grid import lat_lon, unit_vector
 from lunarnav.terrain.height_bound import height_blocks, ray_bounds
-from lunarnav.terrain.horizon import N_AZIMUTH, HorizonMask, azimuth_bins
-from lunarnav.terrain.visibility import DISCS, angles, apparent_radius, blocked_by_terrain
+from lunarnav.terrain.horizon import N_AZIMUTH, HorizonMask, azimuth_bins, range_grid
+from lunarnav.terrain.visibility import DISCS, apparent_radius, blocked_by_terrain
 
 __all__ = [
     "TerrainOption",
@@ -176,7 +176,7 @@ def parallax_windows(far, C, observer):
     dirs = np.cos(far.azimuth)[:, None] * far.C_mn[:, 1] + np.sin(far.azimuth)[:, None] * far.C_mn[:, 0]
     e = dirs @ C
     g = np.mod(np.arctan2(e[..., 0], e[..., 1]), 2.0 * math.pi)
-    gs = np.sort(g, axis=-1)
+    gs = np.sort(g, axis=-1, kind="stable")  # the same values; a rotation: two runs
     gap = np.maximum(np.max(np.diff(gs, axis=-1), axis=-1), gs[:, 0] + 2.0 * math.pi - gs[:, -1])
     rho = (R_MOON - RELIEF_LOW) * math.sin(far.r_near / R_MOON)
     shift = np.empty(len(C))
@@ -346,22 +346,33 @@ class _Columns:
         self._have_near = np.zeros((len(sites), n_az), dtype=bool)
         self.near_profiles = [dict() for _ in sites]
         self._window = [None] * len(sites)
-        self._ranges = [None] * len(sites)  # the near range samples (views of one grid)
         self._scratch = {}  # near rays of the current query {j: (bins, elevation, reach)}, then dropped
-        # the same of ensure_near_pairs: (row of (j, bin) or -1 (n_masks, n_az), elevation, reach)
+        # the same of ensure_near_pairs: (sorted keys j n_az + bin of its rows, elevation, reach)
         self._batch = None
         # the masks' frames and observers stacked for the batched kernels
         self._up = np.ascontiguousarray([s[2][:, 2] for s in sites], dtype=float).reshape(-1, 3)
         self._east = np.ascontiguousarray([s[2][:, 0] for s in sites], dtype=float).reshape(-1, 3)
         self._north = np.ascontiguousarray([s[2][:, 1] for s in sites], dtype=float).reshape(-1, 3)
+        self._C = np.ascontiguousarray([s[2] for s in sites], dtype=float).reshape(-1, 3, 3)
         self._H0 = R_MOON + np.asarray(heights, dtype=float) + option.height
-        self._nr = np.array([self.n_near(j) for j in range(len(sites))], dtype=np.int64)
+        # the near range samples: farfield.near_ranges' of each mask's reach, views of one grid
+        self._grid = range_grid(option.stack)
+        reach_m = np.array([s[4] for s in sites], dtype=float)
+        self._nr = near_count(option.stack, reach_m).astype(np.int64)
         self._anchor = np.array([s[3] for s in sites], dtype=np.int64)
         self._full = self._anchor < 0
         self.sources = option.stack.describe()
         self.far_bound = np.full((len(sites), n_az), np.nan)  # far_bounds (NaN: not asked yet)
-        self._rays = [None] * len(anchors)  # per anchor: its rays' height_bound.ray_bounds
+        # the masks' parallax windows stacked (row j set once _window[j] is) and their widths
+        # 3 shift + gap + slack (far_bounds); per anchor its rays' height_bound.ray_bounds
+        self._g = np.empty((len(sites), n_az))
+        self._width = np.full(len(sites), np.nan)
+        self._rays = np.empty((len(anchors), n_az))
+        self._rays_done = np.zeros(len(anchors), dtype=bool)
         self._blocks = None
+        self._last_source = None  # _source_angles' last (position, azimuth, elevation, distance)
+        self._far_start = None  # far_start()
+        self._by_length = None  # by_length()
 
     def _near(self, j, cols):
         lat, lon, C = self.sites[j][:3]
@@ -376,12 +387,19 @@ class _Columns:
             and np.array_equal(kept[0][np.minimum(pos, len(kept[0]) - 1)], cols)
         ):
             el, reach = kept[1][pos], kept[2][pos]  # the rays ensure_near_many has just computed
-        elif self._batch is not None and np.all(self._batch[0][j, cols] >= 0):
-            rows = self._batch[0][j, cols]  # those ensure_near_pairs has just computed
+        elif self._batch is not None and len(self._batch[0]) and self._in_batch(j, cols):
+            rows = np.searchsorted(self._batch[0], j * self.n_az + cols)  # those ensure_near_pairs computed
             el, reach = self._batch[1][rows, : len(rng)], self._batch[2][rows]
         else:
             el, reach = near_rays(o.stack, C, R_MOON + self.heights[j] + o.height, az, rng)
         return HorizonMask(lat, lon, o.height, self.heights[j], C, az, rng, el, reach, self.sources)
+
+    def _in_batch(self, j, cols):
+        """Whether ensure_near_pairs' last batch holds every column ``cols`` of mask j."""
+        keys = self._batch[0]
+        want = j * self.n_az + np.asarray(cols, dtype=np.int64)
+        pos = np.minimum(np.searchsorted(keys, want), len(keys) - 1)
+        return bool(np.array_equal(keys[pos], want))
 
     def _geometry(self, j):
         if self._window[j] is None:
@@ -395,13 +413,13 @@ class _Columns:
         for j in todo:
             groups.setdefault(self.sites[j][3], []).append(j)
         for a, group in groups.items():
-            C = np.stack([self.sites[j][2] for j in group])
-            obs = np.stack(
-                [(R_MOON + self.heights[j] + self.option.height) * self.sites[j][2][:, 2] for j in group]
-            )
+            C = self._C[group]
+            obs = self._H0[group][:, None] * self._up[group]
             g, shift, gap = parallax_windows(self.anchors[a], C, obs)
+            self._g[group] = g
+            self._width[group] = 3.0 * shift + gap + _SLACK
             for m, j in enumerate(group):
-                self._window[j] = (obs[m], g[m], float(shift[m]), float(gap[m]))
+                self._window[j] = (obs[m], self._g[j], float(shift[m]), float(gap[m]))
 
     def compute_many(self, need):
         """Columns of several masks, ``need`` {j: bin indices}: {j: (elevation (m, n_r), reach (m,))}.
@@ -511,10 +529,9 @@ class _Columns:
         :func:`lunarnav.terrain.farfield.near_columns`, each the ray
         :meth:`ensure_near_many` computes for it, bit for bit (the same per-ray arithmetic).
         """
-        need = np.zeros(self._have_near.shape, dtype=bool)
-        need[jj, bins] = True
-        need &= ~self._have_near
-        j, b = np.nonzero(need)
+        keys = np.asarray(jj, dtype=np.int64) * self.n_az + np.asarray(bins, dtype=np.int64)
+        keys = np.unique(keys[~self._have_near.reshape(-1)[keys]])  # the pairs not kept, ascending
+        j, b = keys // self.n_az, keys % self.n_az
         self._batch = None
         if not len(j):
             return
@@ -530,9 +547,7 @@ class _Columns:
         h = el[np.arange(len(j)), np.maximum(reach - 1, 0)]
         self.near_horizon[j, b] = h
         self._have_near[j, b] = True
-        rows = np.full(self._have_near.shape, -1, dtype=np.int64)
-        rows[j, b] = np.arange(len(j))
-        self._batch = (rows, el, reach)
+        self._batch = (keys, el, reach)
         full = self._full[j]
         self.horizon[j[full], b[full]] = h[full]
         self._have[j[full], b[full]] = True
@@ -580,10 +595,9 @@ class _Columns:
         The same numbers as :meth:`far_bounds` pair by pair: the masks' windows
         (:func:`parallax_windows`) and their anchors' :meth:`_ray_bound` stacked.
         """
-        need = np.zeros(self.far_bound.shape, dtype=bool)
-        need[jj, bins] = True
-        need &= np.isnan(self.far_bound)
-        j, b = np.nonzero(need)
+        keys = np.asarray(jj, dtype=np.int64) * self.n_az + np.asarray(bins, dtype=np.int64)
+        keys = np.unique(keys[np.isnan(self.far_bound.reshape(-1)[keys])])  # not asked yet, ascending
+        j, b = keys // self.n_az, keys % self.n_az
         if not len(j):
             return self.far_bound
         anchor = self._anchor[j]
@@ -592,18 +606,15 @@ class _Columns:
         j, b, anchor = j[~none], b[~none], anchor[~none]
         if not len(j):
             return self.far_bound
-        masks, row = np.unique(j, return_inverse=True)
-        anchors, arow = np.unique(anchor, return_inverse=True)
-        self._geometries(masks.tolist())
-        g = np.stack([self._window[m][1] for m in masks])
-        width = np.array([3.0 * self._window[m][2] + self._window[m][3] + _SLACK for m in masks])
-        values = np.stack([self._ray_bound(int(a)) for a in anchors])
-        self.far_bound[j, b] = _window_max_pairs(g, width, values, row, arow, self.azimuth[b])
+        self._geometries(np.unique(j).tolist())
+        for a in np.unique(anchor).tolist():
+            self._ray_bound(a)
+        self.far_bound[j, b] = _window_max_pairs(self._g, self._width, self._rays, j, anchor, self.azimuth[b])
         return self.far_bound
 
     def _ray_bound(self, a):
         """:func:`lunarnav.terrain.height_bound.ray_bounds` of anchor a for all its masks (kept)."""
-        if self._rays[a] is None:
+        if not self._rays_done[a]:
             far = self.anchors[a]
             js = np.flatnonzero(self._anchor == a).tolist()
             H0 = min(R_MOON + self.heights[j] + self.option.height for j in js)
@@ -617,6 +628,7 @@ class _Columns:
                 H0,
                 tau,
             )
+            self._rays_done[a] = True
         return self._rays[a]
 
     def _height_blocks(self):
@@ -636,14 +648,41 @@ class _Columns:
         mark[np.asarray(cols, dtype=np.int64)] = True
         return np.flatnonzero(mark)
 
+    def by_length(self, points, n):
+        """The masks grouped by how many samples they serve (mask j: ``points[j]`` up to the next,
+        the last up to ``n``): per length k, the samples (m, k) of its m masks and their frames (m, 3, 3).
+        """
+        if self._by_length is None:
+            ends = np.append(points[1:], n)
+            lengths = ends - points
+            groups = []
+            for k in np.unique(lengths).tolist():
+                js = np.flatnonzero(lengths == k)
+                groups.append((points[js][:, None] + np.arange(k), self._C[js]))
+            self._by_length = groups
+        return self._by_length
+
+    def far_start(self):
+        """(n_masks,) [m] each mask's first range sample beyond its near field (``inf``: none).
+
+        A target at ground distance d reads mask j's profile past its near field exactly when
+        ``d`` is beyond it (``searchsorted(range, d, "left") - 1 >= n_near(j)``).
+        """
+        if self._far_start is None:
+            start = np.full(len(self.sites), math.inf)
+            for j in range(len(self.sites)):
+                rg = self.ranges(j)
+                if len(rg) > self.n_near(j):
+                    start[j] = rg[self.n_near(j)]
+            self._far_start = start
+        return self._far_start
+
     def n_near(self, j):
         """The number of mask j's near range samples."""
         return len(self._near_ranges(j))
 
     def _near_ranges(self, j):
-        if self._ranges[j] is None:
-            self._ranges[j] = near_ranges(self.option.stack, self.sites[j][4])
-        return self._ranges[j]
+        return self._grid[: self._nr[j]]
 
     def ranges(self, j):
         """Mask j's range samples [m] (its near ones, then the anchor's far ones beyond)."""
@@ -774,13 +813,17 @@ def track_masks(option: TerrainOption, track, C_mn, n_azimuth=N_AZIMUTH) -> Trac
     u = np.asarray(track.r_m, float)
     u = np.ascontiguousarray(u / np.linalg.norm(u, axis=-1, keepdims=True))
     points = mask_points(u, float(option.spacing))
-    sites, anchors, heights = [], [], []
+    sites, anchors = [], []
     anchor = 0
-    for k in points:
-        lat, lon = lat_lon(u[k])
-        lat, lon = float(lat), float(lon)
+    lats, lons = lat_lon(u[points])
+    cov, heights, _ = option.stack.evaluate(unit_vector(lats, lons))  # each point's as stack.height
+    if not cov.all():
+        j = int(np.flatnonzero(~cov)[0])
+        option.stack.height(float(lats[j]), float(lons[j]), WHERE)  # says which point, and raises
+    heights = heights.tolist()
+    for j, k in enumerate(points.tolist()):
+        lat, lon = float(lats[j]), float(lons[j])
         C = np.asarray(C_mn[k], float)
-        heights.append(option.stack.height(lat, lon, WHERE)[0])
         if option.r_near is None:
             sites.append((lat, lon, C, -1, math.inf))
             continue
@@ -797,6 +840,7 @@ def track_masks(option: TerrainOption, track, C_mn, n_azimuth=N_AZIMUTH) -> Trac
                     C_mn=C,
                     n_azimuth=n_azimuth,
                     where=WHERE,
+                    h_site=heights[j],
                 )
             )
         # the near field reaches past everything the anchor's far field leaves out
@@ -823,60 +867,88 @@ def blocked(tm: TrackMasks, option: TerrainOption, kind, r_src_m, ground_distanc
         r_src_m = r_src_m * ((norm[0] + h[0]) / norm[0])
     disc = option.disc if kind in _RADII else "centre"
     if ground_distance is None:  # a source at infinity: every sample against its mask's horizon at once
-        d = r_src_m - tm.observers[tm.index]
-        az, el = _angles(tm, d)
-        radius = apparent_radius(_RADII[kind], np.linalg.norm(d, axis=-1)) if kind in _RADII else 0.0
+        az, el, dist = _source_angles(tm, r_src_m)
+        radius = apparent_radius(_RADII[kind], dist) if kind in _RADII else 0.0
         return _below_horizon(tm, az, el - margin, disc, radius)
-    out = np.zeros(len(tm.index), dtype=bool)
+    # a surface source: against each mask's terrain in front of it, every sample at once first
     cols = tm.columns
-    for j, sel in tm.slices():  # a surface source: against each mask's terrain in front of it
-        m = tm.masks[j]
-        d = r_src_m[sel] - m.C_mn[:, 2] * m.observer_radius
-        az, el = angles(m, d)
-        radius = apparent_radius(_RADII[kind], np.linalg.norm(d, axis=-1)) if kind in _RADII else 0.0
-        radius = np.broadcast_to(np.asarray(radius, float), az.shape)
-        dist = np.asarray(ground_distance, float)[sel]
-        # beyond the near field the profile is the running maximum from the near horizon on
-        # (merge_far): at least the near horizon, at most it and the far bound (far_bounds).
-        # Below the one (the same interpolation, rounding monotonically) the source is
-        # blocked, above the other not, the same flags as against the whole profile
-        top = el - margin + (radius if disc == "limb" else 0.0)
-        i0, i1, w = azimuth_bins(az, m.azimuth[0], len(m.azimuth))
-        k = np.searchsorted(m.range, dist, side="left") - 1
-        far = k >= cols.n_near(j)
-        known = np.zeros(len(az), dtype=bool)
-        if far.any():
-            bins = cols._bins(np.concatenate([i0[far], i1[far]]))
-            cols.ensure_near_many({j: bins})
-            h = cols.near_horizon
-            a0, a1, wf = i0[far], i1[far], w[far]
-            low = top[far] < (1.0 - wf) * h[j, a0] + wf * h[j, a1]
-            high = np.zeros(len(low), dtype=bool)
-            if not low.all():
-                U = cols.far_bounds({j: cols._bins(np.concatenate([a0[~low], a1[~low]]))})
-                hb0 = np.maximum(h[j, a0[~low]], U[j, a0[~low]])
-                hb1 = np.maximum(h[j, a1[~low]], U[j, a1[~low]])
-                high[~low] = top[far][~low] >= (1.0 - wf[~low]) * hb0 + wf[~low] * hb1
-            out[sel][far] = low
-            known[far] = low | high
-        cols._drop()
-        keep = ~known
-        if keep.any():
-            out[sel][keep] = blocked_by_terrain(
-                m, az[keep], el[keep] - margin, disc=disc, radius=radius[keep], distance=dist[keep]
-            )
+    az, el, reach = _source_angles(tm, r_src_m)
+    radius = apparent_radius(_RADII[kind], reach) if kind in _RADII else np.zeros(len(az))
+    dist = np.asarray(ground_distance, float)
+    # beyond the near field the profile is the running maximum from the near horizon on
+    # (merge_far): at least the near horizon, at most it and the far bound (far_bounds).
+    # Below the one (the same interpolation, rounding monotonically) the source is
+    # blocked, above the other not, the same flags as against the whole profile
+    top = el - margin + (radius if disc == "limb" else 0.0)
+    i0, i1, w = azimuth_bins(az, cols.azimuth[0], cols.n_az)
+    far = dist > cols.far_start()[tm.index]  # beyond mask j's last near range sample
+    out = np.zeros(len(tm.index), dtype=bool)
+    known = np.zeros(len(az), dtype=bool)
+    if far.any():
+        jf, a0, a1, wf = tm.index[far], i0[far], i1[far], w[far]
+        cols.ensure_near_pairs(np.concatenate([jf, jf]), np.concatenate([a0, a1]))
+        h = cols.near_horizon
+        low = top[far] < (1.0 - wf) * h[jf, a0] + wf * h[jf, a1]
+        high = np.zeros(len(low), dtype=bool)
+        if not low.all():
+            r = ~low
+            U = cols.far_bound_pairs(np.concatenate([jf[r], jf[r]]), np.concatenate([a0[r], a1[r]]))
+            hb0 = np.maximum(h[jf[r], a0[r]], U[jf[r], a0[r]])
+            hb1 = np.maximum(h[jf[r], a1[r]], U[jf[r], a1[r]])
+            high[r] = top[far][r] >= (1.0 - wf[r]) * hb0 + wf[r] * hb1
+        out[far] = low
+        known[far] = low | high
+    cols._drop()
+    keep = ~known
+    for j, sel in tm.slices():  # the rest against each mask's whole profile
+        k = keep[sel]
+        if not k.any():
+            continue
+        ks = np.flatnonzero(k) + sel.start
+        out[ks] = blocked_by_terrain(
+            tm.masks[j], az[ks], el[ks] - margin, disc=disc, radius=radius[ks], distance=dist[ks]
+        )
     return out
+
+
+def _source_angles(tm, r_src_m):
+    """Azimuth, elevation (:func:`_angles`) and distance [m] of the source at ``r_src_m`` (n, 3) from
+    each sample's mask observer; the last source's kept (the Sun's three tests read the same)."""
+    cols = tm.columns
+    last = cols._last_source
+    if last is not None and last[0].shape == r_src_m.shape and np.array_equal(last[0], r_src_m):
+        return last[1:]
+    d = r_src_m - tm.observers[tm.index]
+    az, el = _angles(tm, d)
+    dist = np.linalg.norm(d, axis=-1)
+    cols._last_source = (r_src_m.copy(), az, el, dist)
+    return az, el, dist
 
 
 def _angles(tm, d):
     """Azimuth [0, 2 pi) and elevation [rad] of directions ``d`` (n, 3), each sample in its mask's
     frame (:func:`lunarnav.terrain.visibility.angles` on each mask's samples)."""
     e = np.empty_like(d)
-    for j, sel in tm.slices():
-        e[sel] = d[sel] @ tm.masks[j].C_mn
+    # the masks serving as many samples k stacked: matmul multiplies each (k, 3) by its (3, 3)
+    # as the product of the two alone (the same call per matrix of the stack)
+    for rows, C in tm.columns.by_length(tm.points, len(tm.index)):
+        e[rows] = np.matmul(d[rows], C)
     az = np.mod(np.arctan2(e[:, 0], e[:, 1]), 2.0 * np.pi)
     el = np.arctan2(e[:, 2], np.hypot(e[:, 0], e[:, 1]))
     return az, el
+
+
+def _per_mask(index, keep, i0, i1):
+    """{j: the bins ``i0`` then ``i1`` of the samples ``keep`` mask j serves} (``index`` non-decreasing)."""
+    idx = np.flatnonzero(keep)
+    if not len(idx):
+        return {}
+    js = index[idx]
+    cut = np.flatnonzero(np.diff(js)) + 1
+    starts = np.concatenate([[0], cut])
+    ends = np.concatenate([cut, [len(idx)]])
+    spans = zip(starts.tolist(), ends.tolist())
+    return {int(js[a]): np.concatenate([i0[idx[a:b]], i1[idx[a:b]]]) for a, b in spans}
 
 
 def _below_horizon(tm, azimuth, elevation, disc, radius):
@@ -906,13 +978,7 @@ def _below_horizon(tm, azimuth, elevation, disc, radius):
     hb1 = np.maximum(h[ir, a1], U[ir, a1])
     rest[rest] = ~(top[rest] >= (1.0 - w[rest]) * hb0 + w[rest] * hb1)
     # the rest against the whole masks, only the bins those samples read
-    cols.ensure_many(
-        {
-            j: np.concatenate([i0[sel][rest[sel]], i1[sel][rest[sel]]])
-            for j, sel in tm.slices()
-            if rest[sel].any()
-        }
-    )
+    cols.ensure_many(_per_mask(tm.index, rest, i0, i1))
     cols._drop()
     h = cols.horizon
     below[rest] = (
