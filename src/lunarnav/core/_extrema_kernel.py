@@ -101,10 +101,13 @@ def error_extrema(err):  # pragma: no cover - compiled; tested against numpy.arg
     h_max = np.empty(n_hist)
     stat_f = np.empty(6)
     stat_i = np.empty(4, dtype=np.int64)
+    # the first column and sample typed int64, as the strapdown kernel's (from a literal 0
+    # numba compiled fold_extrema a second time, for Literal[int](0))
+    zero = np.int64(0)
     for h in range(n_hist):
         stat_f[:] = -1.0
         stat_i[:] = 0
-        fold_extrema(err[h], n_time, 0, 0, stat_f, stat_i)
+        fold_extrema(err[h], n_time, zero, zero, stat_f, stat_i)
         i_axis[h, 0], i_axis[h, 1], i_axis[h, 2] = stat_i[0], stat_i[1], stat_i[2]
         i_h[h], h_max[h] = stat_i[3], horizontal_value(stat_f)
     return i_axis, i_h, h_max
