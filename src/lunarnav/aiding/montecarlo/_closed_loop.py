@@ -27,20 +27,24 @@ from; what they do to the navigation state is the same and lives here once:
   own gyro output over the row's interval, compensated as :func:`imu_step` compensates it
   (:func:`gyro_error_estimate`), less the Moon's rate in the navigated body axes; its residual
   less the row's share of the epoch's estimate so far;
-* :func:`predict`, :func:`augmented_prediction`, :func:`partial_prediction` -- the other rows'
+* :data:`predict`, :func:`augmented_prediction`, :func:`partial_prediction` -- the other rows'
   prediction at the navigated state (visual odometry against the cloned pose), the augmented
   estimates' part and the row's ``h x`` of the epoch's estimate so far (sequential scalars);
 * :func:`row_admission` -- how the innovation gate's lock-out recovery meets a row;
 * :func:`end_epoch`, :func:`history_out`, :func:`end_sample` -- the epoch's feedback (pose and
   clone), the outputs at an output sample, and the end of a sample (the clone taken at a
   baseline start, the compensated IMU step, the slow states' estimates).
-* :func:`joseph_row`, :func:`gain_row`, :func:`rejects_row`, :func:`inflate_row` -- the
-  extended filter's covariance kernels (:mod:`lunarnav.aiding.filter._kalman`,
-  :mod:`lunarnav.aiding.filter.gate`) compiled once each with its flags (``fastmath``) and
-  called rather than inlined: the extended row met the Joseph update and the gate's test up to
-  three times, and every inlined copy cost its compilation
+* :func:`joseph_row`, :func:`gain_row`, :func:`rejects_row`, :func:`inflate_row`,
+  :func:`propagate_step` -- the extended filter's covariance kernels
+  (:mod:`lunarnav.aiding.filter._kalman`, :mod:`lunarnav.aiding.filter.gate`) compiled once each
+  with its flags (``fastmath``) and called rather than inlined: the extended row met the Joseph
+  update and the gate's test up to three times, and every inlined copy cost its compilation
   (:mod:`lunarnav.aiding.montecarlo._history`); nothing is computed across the calls (they read
-  and write the row's arrays; the gate's test returns its verdict).
+  and write the row's arrays; the gate's test returns its verdict). :func:`evaluate_row`, the
+  observation kernels' dispatch, likewise (the extended row's three evaluations of a row's
+  function: :data:`predict_called`, :func:`iterated_update`, the second-order range row); the
+  linearised filter's :data:`predict` keeps it inlined (its Jacobian of size 0, which the
+  compiler drops from the kernels, :mod:`lunarnav.aiding.montecarlo._history`).
 
 Both filters run one epoch loop (:mod:`lunarnav.aiding.montecarlo._history`)
 of these steps; what is each one's own is its row
@@ -65,6 +69,7 @@ __all__ = [
     "augmented_prediction",
     "end_epoch",
     "end_sample",
+    "evaluate_row",
     "feed_back",
     "feed_back_clone",
     "gain_row",
@@ -77,7 +82,9 @@ __all__ = [
     "navigation_error_out",
     "partial_prediction",
     "predict",
+    "predict_called",
     "propagate_estimates",
+    "propagate_step",
     "rejects_row",
     "row_admission",
     "take_clone",
@@ -116,6 +123,14 @@ def inflate_row(P, res, hn, idx, val, R, PhT, live, whole):
     """:func:`lunarnav.aiding.filter.gate.inflate` compiled once with the extended filter's flags
     and called, as :func:`joseph_row`."""
     _gate.inflate(P, res, hn, idx, val, R, PhT, live, whole)
+    return 0
+
+
+@njit(cache=True, nogil=True, fastmath=True)
+def propagate_step(P, A, G, B, qin, phi, q, cpl, qx, dt, Y, Pn, live):
+    """:func:`lunarnav.aiding.filter._kalman.propagate` compiled once with the extended filter's
+    flags and called from its epoch loop, as :func:`joseph_row`."""
+    _kalman.propagate(P, A, G, B, qin, phi, q, cpl, qx, dt, Y, Pn, live)
     return 0
 
 
@@ -245,21 +260,42 @@ def zaru_residual(z, dth, est, Mg, gm_off, r, v, C, rs, vs, dt, hn, h_row, x, id
     return y - partial_prediction(h_row, 9, x, idx, val)
 
 
-@njit(cache=True, inline="always")
-def predict(ty, r, v, C, rs, vs, pr, pC, dtb, hn, val, no_h):
-    """A (non-ZARU) row's function at the navigated state ``r, v, C``: a visual-odometry row
-    against the cloned pose ``pr, pC`` over its baseline ``dtb`` [s]
-    (:func:`lunarnav.aiding.models._observation_kernels.relative_position_value`), the others by
-    type code (:func:`lunarnav.aiding.models._observation_kernels.evaluate`). With ``hn`` (9,)
-    the Jacobian on ``[dr, dv, psi]`` (the VO row's at the reference trajectory, from its
-    entries ``val``); ``hn`` of size 0 (``no_h``): the value only."""
-    if _obs.is_relative(ty):
-        y = _obs.relative_position_value(r, pr, pC, rs, dtb, no_h, no_h)
-        if hn.shape[0] > 0:
-            _obs.relative_reference_jacobian(val, dtb, hn)
-    else:
-        y = _obs.evaluate(ty, r, v, C, rs, vs, hn)
-    return y
+@njit(cache=True, nogil=True, fastmath=True)
+def evaluate_row(ty, r, v, C, rs, vs, hn):
+    """:func:`lunarnav.aiding.models._observation_kernels.evaluate` compiled once with the extended
+    filter's flags and called, as :func:`joseph_row`: the extended row evaluates a row's function
+    in three places (the plain row's :data:`predict_called`, the iterated update, the second-order
+    range row), and each inlined copy held every observation kernel."""
+    return _obs.evaluate(ty, r, v, C, rs, vs, hn)
+
+
+def _predictor(evaluate):
+    """:data:`predict` with the rows of :func:`lunarnav.aiding.models._observation_kernels.evaluate`
+    computed by ``evaluate`` (inlined, or the called :func:`evaluate_row`)."""
+
+    @njit(cache=True, inline="always")
+    def predict(ty, r, v, C, rs, vs, pr, pC, dtb, hn, val, no_h):
+        if _obs.is_relative(ty):
+            y = _obs.relative_position_value(r, pr, pC, rs, dtb, no_h, no_h)
+            if hn.shape[0] > 0:
+                _obs.relative_reference_jacobian(val, dtb, hn)
+        else:
+            y = evaluate(ty, r, v, C, rs, vs, hn)
+        return y
+
+    return predict
+
+
+#: A (non-ZARU) row's function at the navigated state ``r, v, C``: a visual-odometry row
+#: against the cloned pose ``pr, pC`` over its baseline ``dtb`` [s]
+#: (:func:`lunarnav.aiding.models._observation_kernels.relative_position_value`), the others by
+#: type code (:func:`lunarnav.aiding.models._observation_kernels.evaluate`). With ``hn`` (9,)
+#: the Jacobian on ``[dr, dv, psi]`` (the VO row's at the reference trajectory, from its
+#: entries ``val``); ``hn`` of size 0 (``no_h``): the value only. Signature
+#: ``predict(ty, r, v, C, rs, vs, pr, pC, dtb, hn, val, no_h)``.
+predict = _predictor(_obs.evaluate)
+#: :data:`predict` with the other rows by the called :func:`evaluate_row` (the extended row's).
+predict_called = _predictor(evaluate_row)
 
 
 @njit(cache=True, inline="always")
@@ -331,7 +367,7 @@ def iterated_update(
             j = idx[e]
             if j >= 0:
                 est_i[j] = est[j] + fb_sign[j] * xi[j]
-        y = _obs.evaluate(ty, ri, vi, Ci, rs, vs, hn)
+        y = evaluate_row(ty, ri, vi, Ci, rs, vs, hn)
         for e in range(vrow.shape[0]):
             vrow[e] = val[e]
         _obs.augmented_entries(ty, y, idx, vrow, est_i, hn, nominal)

@@ -98,7 +98,7 @@ def extended_row(
         rx = iw[5]
         for a in range(3):
             rx[a] = r[a] - x[a]
-        y = _obs.evaluate(ty, rx, v, C, rsrc, vsrc, hn)
+        y = _loop.evaluate_row(ty, rx, v, C, rsrc, vsrc, hn)
         y = _loop.augmented_prediction(y, idx, vr, est) - z[mi]
         hx = _loop.partial_prediction(hn, _kalman.nav_width(hn), x, idx, vr)
         hx -= hn[0] * x[0] + hn[1] * x[1] + hn[2] * x[2]  # the position: in y already
@@ -107,7 +107,7 @@ def extended_row(
         Rm += c2
     else:
         # innovation at the navigated state: y = h(nav) + (augmented estimates) - z
-        y = _loop.predict(ty, r, v, C, rsrc, vsrc, pr, pC, (k - kc) * dyn.dt, hn, vr, w.no_h)
+        y = _loop.predict_called(ty, r, v, C, rsrc, vsrc, pr, pC, (k - kc) * dyn.dt, hn, vr, w.no_h)
         if _obs.state_dependent_entries(ty):
             for e in range(vrow.shape[0]):
                 vrow[e] = vr[e]
