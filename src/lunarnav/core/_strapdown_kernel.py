@@ -198,7 +198,9 @@ def strapdown_history(
     gx, gy, gz = gravity(rx, ry, rz, gm)
     buf = np.empty((BLOCK, 9))  # the errors of the current block of samples
     n_buf = 0
-    k_buf = 0  # sample index of buf[0]
+    # sample index of buf[0], typed int64 from the start: from a literal 0 numba compiled
+    # fold_extrema twice (once while the loop's phi still typed it Literal[int](0))
+    k_buf = np.int64(0)
     order = np.argsort(check_idx)  # checkpoints in time order (any order, repeats allowed)
     j_check = 0
     next_check = check_idx[order[0]] if n_checks > 0 else -1
