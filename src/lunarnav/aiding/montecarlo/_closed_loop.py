@@ -34,8 +34,8 @@ from; what they do to the navigation state is the same and lives here once:
 * :func:`end_epoch`, :func:`history_out`, :func:`end_sample` -- the epoch's feedback (pose and
   clone), the outputs at an output sample, and the end of a sample (the clone taken at a
   baseline start, the compensated IMU step, the slow states' estimates).
-* :func:`joseph_row`, :func:`gain_row`, :func:`rejects_row`, :func:`inflate_row`,
-  :func:`propagate_step` -- the extended filter's covariance kernels
+* :func:`joseph_row`, :func:`gain_row`, :func:`rejects_row`, :func:`inflate_row` -- the
+  extended filter's covariance kernels
   (:mod:`lunarnav.aiding.filter._kalman`, :mod:`lunarnav.aiding.filter.gate`) compiled once each
   with its flags (``fastmath``) and called rather than inlined: the extended row met the Joseph
   update and the gate's test up to three times, and every inlined copy cost its compilation
@@ -84,7 +84,6 @@ __all__ = [
     "predict",
     "predict_called",
     "propagate_estimates",
-    "propagate_step",
     "rejects_row",
     "row_admission",
     "take_clone",
@@ -123,14 +122,6 @@ def inflate_row(P, res, hn, idx, val, R, PhT, live, whole):
     """:func:`lunarnav.aiding.filter.gate.inflate` compiled once with the extended filter's flags
     and called, as :func:`joseph_row`."""
     _gate.inflate(P, res, hn, idx, val, R, PhT, live, whole)
-    return 0
-
-
-@njit(cache=True, nogil=True, fastmath=True)
-def propagate_step(P, A, G, B, qin, phi, q, cpl, qx, dt, Y, Pn, live):
-    """:func:`lunarnav.aiding.filter._kalman.propagate` compiled once with the extended filter's
-    flags and called from its epoch loop, as :func:`joseph_row`."""
-    _kalman.propagate(P, A, G, B, qin, phi, q, cpl, qx, dt, Y, Pn, live)
     return 0
 
 

@@ -40,11 +40,12 @@ row's flags): the extended history's cold compile went from 94 to 58 CPU seconds
 The row's function of the state (every observation kernel, by type code) is met in three places
 of the row (the plain row's prediction, the iterated update, the second-order range row): it is
 called the same way (:func:`lunarnav.aiding.montecarlo._closed_loop.evaluate_row`, through
-:data:`lunarnav.aiding.montecarlo._closed_loop.predict_called`), as is the covariance
-propagation of the loop (:func:`lunarnav.aiding.montecarlo._closed_loop.propagate_step`): the
-paper circle's extended history compiled cold in 35 CPU seconds against 46 (the row 22 -> 9 s
-and ``evaluate_row`` 3 s; ``benchmarks/compile.py``'s signature, the two trees compiled side by
-side on one loaded machine), every history of the Monte Carlo tests bit for bit the same.
+:data:`lunarnav.aiding.montecarlo._closed_loop.predict_called`): the paper circle's extended
+history compiled cold in 35-37 CPU seconds against 46 (the row 22 -> 9 s and ``evaluate_row``
+3 s; its signature from the aiding job, the two trees compiled side by side on one loaded
+machine), every history of the Monte Carlo tests bit for bit the same. Calling the loop's
+covariance propagation (:func:`lunarnav.aiding.filter._kalman.propagate`) the same way saved
+nothing (37.0 s either way, measured side by side): it stays inlined.
 The linearised filter's empty Jacobian ``no_h`` (size 0: the observation kernels compute the
 value only) is allocated in the loop, not passed in: from its allocation the compiler knows its
 size, drops the kernels' Jacobian branches and compiles the prediction exactly as the linearised
@@ -197,7 +198,7 @@ def _closed_loop_history(extended):
                 pr, pC,
             )  # fmt: skip
             if extended:
-                _loop.propagate_step(
+                _kalman.propagate(
                     P, dyn.A[k], dyn.G[k], dyn.B[k], dyn.qin, dyn.phi, dyn.q, dyn.couplings, dyn.q_cross,
                     dyn.dt, w.Y, w.Pn, w.live,
                 )  # fmt: skip
