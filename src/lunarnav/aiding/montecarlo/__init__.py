@@ -9,17 +9,12 @@ share (``_closed_loop``), the extended filter's row (``_extended_filter``) and t
 filter's on the covariance analysis' gains (``_gain_filter``). Imports the filter and models
 wings of :mod:`lunarnav.aiding`, never the trades (``docs/architecture.md``).
 
-``nees_band`` is the filter wing's (:func:`lunarnav.aiding.filter.consistency.nees_band`, light,
-so the report jobs read it without this package): the package attribute is that one.
+``nees_band`` lives in the filter wing (:func:`lunarnav.aiding.filter.consistency.nees_band`,
+light, so the report jobs read it without this package); the runner re-exports it.
 """
 
-from lunarnav.aiding.filter import consistency as _consistency
 from lunarnav.aiding.montecarlo import runner as _runner
 from lunarnav.aiding.montecarlo.runner import *  # noqa: F403 (the runner's __all__, re-exported)
-
-#: The filter wing's band, after the runner's names (``runner.nees_band`` is the same formula,
-#: to go once the runner imports this one).
-nees_band = _consistency.nees_band
 
 #: The runner's public names, one list (the runner's ``__all__``).
 __all__ = list(_runner.__all__)

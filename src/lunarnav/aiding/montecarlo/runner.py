@@ -123,11 +123,11 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import gammaincinv
 
 from lunarnav.aiding.filter import _kalman
 from lunarnav.aiding.filter import gate as _gate
 from lunarnav.aiding.filter import smoother as _smoother
+from lunarnav.aiding.filter.consistency import nees_band  # noqa: F401 (its home; in __all__)
 from lunarnav.aiding.filter.covariance import dynamics
 from lunarnav.aiding.models import _observation_kernels as _obs
 from lunarnav.aiding.models import faults as _faults
@@ -990,16 +990,3 @@ def _recovery_groups(sched, source_names):
     (:func:`gate_groups`) and measurement type (a relay's range and range rate apart)."""
     pair = gate_groups(sched, source_names)[1] * 64 + sched.mtype.astype(np.int64)
     return np.unique(pair, return_inverse=True)[1].astype(np.int64).reshape(-1)
-
-
-def nees_band(n_hist, dof=2, level=0.95):
-    """Two-sided chi-square band of the NEES averaged over ``n_hist`` histories.
-
-    ``n_hist * mean NEES ~ chi2(n_hist * dof)``; returns ``(lo, hi)`` of the mean. The
-    chi-square quantile is ``2 P^-1(n/2, p)`` (``P^-1`` the inverse regularised lower
-    incomplete gamma function, ``scipy.special.gammaincinv``; ``scipy.stats``, whose
-    import costs every job 0.4 s, is the tests' oracle).
-    """
-    a = (1.0 - level) / 2.0
-    n = n_hist * dof
-    return 2.0 * gammaincinv(n / 2.0, a) / n_hist, 2.0 * gammaincinv(n / 2.0, 1.0 - a) / n_hist
