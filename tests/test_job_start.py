@@ -15,18 +15,33 @@ LIGHT = {
     "lunarnav.io.storage": ("numba", "scipy"),
     "lunarnav.report.sites": ("numba", "scipy"),
     "lunarnav.report.plots.errors": ("numba", "scipy"),
-    # the aiding summaries and reports: not the Monte Carlo runner, the sky or scipy.stats
-    "lunarnav.report.aiding_tables": ("lunarnav.aiding.montecarlo", "lunarnav.sky.geometry", "skyfield"),
+    # the aiding summaries and reports: not the Monte Carlo runner, the sky or scipy.stats; the
+    # tables, the scorecard and the sky figures not numba (the summary numbers, the DOP)
+    "lunarnav.report.aiding_tables": (
+        "lunarnav.aiding.montecarlo",
+        "lunarnav.sky.geometry",
+        "skyfield",
+        "numba",
+    ),
     "lunarnav.report.markdown": (
         "lunarnav.aiding.montecarlo",
         "lunarnav.sky.geometry",
         "skyfield",
         "scipy.stats",
     ),
-    "lunarnav.report.plots.scorecard": ("lunarnav.sky.geometry", "skyfield"),
+    "lunarnav.report.plots.scorecard": ("lunarnav.sky.geometry", "skyfield", "numba"),
+    "lunarnav.report.plots.sky": ("numba", "scipy", "lunarnav.aiding.models.rover", "lunarnav.sky"),
     "lunarnav.study.case_labels": ("numba", "scipy", "lunarnav.aiding"),
     "lunarnav.study.rover_anchors": ("numba", "scipy", "lunarnav.aiding", "lunarnav.sky"),
     "lunarnav.aiding.filter.consistency": ("numba", "scipy.stats", "lunarnav.aiding.montecarlo"),
+    # the summary numbers and the DOP: numpy only, not the filter, the rover sensors or the LinCov
+    "lunarnav.aiding.trades.summary": ("numba", "scipy", "lunarnav.aiding.filter", "lunarnav.aiding.models"),
+    "lunarnav.aiding.models.dilution": (
+        "numba",
+        "scipy",
+        "lunarnav.aiding.models.rover",
+        "lunarnav.core.lincov",
+    ),
 }
 
 

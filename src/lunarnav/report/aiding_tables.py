@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from lunarnav.aiding.filter.consistency import nees_band
-from lunarnav.aiding.trades.trades import (
+from lunarnav.aiding.trades.summary import (
     CLOSED_LOOP_FRACTION,
     MIN_DISTANCE_M,
     SUMMARY_COLUMNS,
@@ -48,7 +48,7 @@ SENSITIVITY_METRE_COLUMNS = ("horizontal_1sigma_m", "horizontal_3sigma_m", "east
 
 
 def aiding_summary_table(datasets, converge_threshold_m):
-    """Summary rows (:data:`lunarnav.aiding.trades.trades.SUMMARY_COLUMNS`) of one case's aiding products.
+    """Summary rows (:data:`lunarnav.aiding.trades.summary.SUMMARY_COLUMNS`) of one case's aiding products.
 
     Parameters
     ----------
@@ -94,7 +94,7 @@ def aiding_summary_table(datasets, converge_threshold_m):
 def aiding_markdown(df, title=None):
     """Markdown of an aiding summary table (numbers in m, hours).
 
-    The 3-sigma columns are those of :data:`lunarnav.aiding.trades.trades.SUMMARY_TIMES_S` that lie
+    The 3-sigma columns are those of :data:`lunarnav.aiding.trades.summary.SUMMARY_TIMES_S` that lie
     within the run (a column empty on every row is left out) and the end of the run, whatever
     its length (left out only where it repeats the last time column, as in a 6-h run).
     """
@@ -215,7 +215,7 @@ def scorecard_table(df, share=0.01):
 
     The figure of merit is the horizontal 3-sigma at a point against the distance driven to it,
     at its worst over the traverse after the first
-    :data:`~lunarnav.aiding.trades.trades.MIN_DISTANCE_M` (the summary's worst-point column;
+    :data:`~lunarnav.aiding.trades.summary.MIN_DISTANCE_M` (the summary's worst-point column;
     never the end point, which a closed loop hides): its share, where it lies and its metres,
     beside the 3-sigma at the maximum displacement from the start and the peak. Rows without a
     worst point (a rover that drives less, a radio fix that never forms) are left out.
@@ -326,7 +326,7 @@ def ground_text(sc, params):
 def scorecard_sentence(sc, share=0.01):
     """The scorecard's question answered in words, per track of :func:`scorecard_table` ``sc``:
     which sensor sets keep the horizontal 3-sigma within ``share`` of the distance driven at
-    every point after :data:`~lunarnav.aiding.trades.trades.MIN_DISTANCE_M` (the worst-point
+    every point after :data:`~lunarnav.aiding.trades.summary.MIN_DISTANCE_M` (the worst-point
     column), else the best one and where its worst point lies; then the anchors' lines of the
     scorecard figure."""
     worst = "horizontal_3sigma_worst_percent_of_distance"
@@ -352,7 +352,7 @@ def scorecard_sensitivity_sentence(sens, share=0.01):
     ``worst_percent_of_distance`` and ``worst_distance_m`` of
     :func:`lunarnav.study.aiding_sensitivity.sensitivity_table`), in words; ``""`` when the table
     has no worst point (a rover that drives less than
-    :data:`~lunarnav.aiding.trades.trades.MIN_DISTANCE_M`, or a case without distance)."""
+    :data:`~lunarnav.aiding.trades.summary.MIN_DISTANCE_M`, or a case without distance)."""
     col = "worst_percent_of_distance"
     if sens is None or not len(sens) or col not in sens.columns or not np.isfinite(sens[col].iloc[0]):
         return ""

@@ -20,16 +20,10 @@ rover velocity (a kinematic epoch fix has no velocity state).
 GNSS practice reports the unconstrained fix: east, north, up and the clock from four or
 more pseudoranges (:func:`radio_fix_3d`), with the accuracies ``sigma_h = sqrt(P_ee +
 P_nn)`` and ``sigma_v = sqrt(P_uu)`` and the dilutions of precision of the one-way
-geometry (:func:`dop`): with the geometry matrix ``G`` of rows ``[-u_e, -u_n, -u_u, 1]``
-over the satellites in view and ``Q = (G^T G)^-1``, ``HDOP = sqrt(Q_ee + Q_nn)``,
-``VDOP = sqrt(Q_uu)``, ``PDOP = sqrt(Q_ee + Q_nn + Q_uu)``, ``TDOP = sqrt(Q_tt)`` and
-``GDOP = sqrt(trace Q)`` (e.g. Misra & Enge, *Global Positioning System: Signals,
-Measurements and Performance*, 2nd ed. 2006, sec. 6.1). For equal-weight pseudoranges of
-1-sigma ``sigma`` the fix covariance is ``sigma^2 Q``, so ``sigma_h = sigma HDOP``. The
-surface-held fix of :func:`radio_fix` is the same least squares with the height taken
-from the track (a DEM-height aid in the sense of Melman et al. 2022, Remote Sens.
-14(16):3942): its DOP has rows ``[-u_e, -u_n, 1]`` (``dop(..., height_known=True)``), and
-three satellites suffice instead of four.
+geometry (:func:`dop`, defined in :mod:`lunarnav.aiding.models.dilution` and re-exported
+here). The surface-held fix of :func:`radio_fix` is the same least squares with the height
+taken from the track (a DEM-height aid in the sense of Melman et al. 2022, Remote Sens.
+14(16):3942): three satellites suffice instead of four (``dop(..., height_known=True)``).
 
 Held to the DEM (``dem``, a draped track: :func:`lunarnav.aiding.trades.trades.run`): the
 height is not known but measured, the DEM height of :mod:`lunarnav.aiding.models.rover`
@@ -46,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lunarnav.aiding.models import rover as _rover
+from lunarnav.aiding.models.dilution import DOP_NAMES, Dop, dop, inverse_where_observable
 from lunarnav.aiding.models.measurements import MEASUREMENT_KINDS, elevation, line_of_sight
 from lunarnav.core.navigation_errors import C_ni_along
 
@@ -186,7 +181,7 @@ def _dem_held_fix(track, sources, links, index, max_horizontal_sigma, dem):
     # without one-way data the clock column is zero: solve the 3 x 3 block
     M[~oneway, 3, 3] = 1.0
     M[~oneway, 0:3, 3] = M[~oneway, 3, 0:3] = 0.0
-    Pe = _inverse_where_observable(M, used + 1 >= np.where(oneway, 4, 3))
+    Pe = inverse_where_observable(M, used + 1 >= np.where(oneway, 4, 3))
     h = np.sqrt(Pe[:, 0, 0] + Pe[:, 1, 1])
     fix = np.isfinite(h) & (h <= max_horizontal_sigma)
     sig = np.full((n, 3), np.nan)
@@ -195,79 +190,6 @@ def _dem_held_fix(track, sources, links, index, max_horizontal_sigma, dem):
     cf = fix & oneway
     clk[cf] = np.sqrt(Pe[cf, 3, 3])
     return RadioFix(np.asarray(track.t, float)[index], sig, clk, fix, used)
-
-
-#: The dilutions of precision of :class:`Dop`, in order.
-DOP_NAMES = ("gdop", "pdop", "hdop", "vdop", "tdop")
-
-
-@dataclass(frozen=True)
-class Dop:
-    """Dilutions of precision of a one-way (pseudorange) geometry at each epoch.
-
-    Attributes
-    ----------
-    gdop, pdop, hdop, vdop, tdop : (...) float
-        Geometric, position, horizontal, vertical and time DOP (dimensionless); NaN where
-        fewer satellites than unknowns are in view or the geometry is singular. With the
-        height known, ``vdop`` is NaN and ``pdop = hdop``.
-    n_in_view : (...) int
-        Satellites used (in view above the mask).
-    """
-
-    gdop: np.ndarray
-    pdop: np.ndarray
-    hdop: np.ndarray
-    vdop: np.ndarray
-    tdop: np.ndarray
-    n_in_view: np.ndarray
-
-
-def _inverse_where_observable(N, enough):
-    """``N^-1`` (..., k, k) where ``enough`` and the normal matrix is well conditioned, else NaN."""
-    out = np.full(N.shape, np.nan)
-    if enough.any():
-        with np.errstate(all="ignore"):
-            Ne = N[enough]
-            ev = np.linalg.eigvalsh(Ne)
-            good = ev[..., 0] > 1e-12 * ev[..., -1]
-            inv = np.full(Ne.shape, np.nan)
-            inv[good] = np.linalg.inv(Ne[good])
-        out[enough] = inv
-    return out
-
-
-def dop(los_enu, used, height_known=False):
-    """Dilutions of precision of pseudoranges along unit lines of sight.
-
-    Parameters
-    ----------
-    los_enu : array (..., m, 3)
-        Unit lines of sight from the user to the ``m`` satellites, resolved in the local
-        east/north/up (or grid) frame.
-    used : bool array (..., m)
-        Which satellites are in view (above the mask, not occulted).
-    height_known : bool
-        The surface-held fix: the up column is dropped (3 unknowns: east, north, clock).
-
-    Returns
-    -------
-    Dop
-        Arrays of shape ``(...)`` (module docstring for the definitions).
-    """
-    u = np.asarray(los_enu, float)
-    w = np.asarray(used, bool)
-    cols = 2 if height_known else 3
-    G = np.concatenate([-u[..., :cols], np.ones(u.shape[:-1] + (1,))], axis=-1)
-    G = np.where(w[..., None], G, 0.0)
-    N = np.einsum("...mi,...mj->...ij", G, G)
-    n = w.sum(axis=-1)
-    Q = _inverse_where_observable(N, n >= cols + 1)
-    d = np.diagonal(Q, axis1=-2, axis2=-1)
-    h = np.sqrt(d[..., 0] + d[..., 1])
-    v = np.full(h.shape, np.nan) if height_known else np.sqrt(d[..., 2])
-    p = h if height_known else np.sqrt(d[..., 0] + d[..., 1] + d[..., 2])
-    return Dop(np.sqrt(d.sum(axis=-1)), p, h, v, np.sqrt(d[..., -1]), n)
 
 
 @dataclass(frozen=True)
@@ -337,7 +259,7 @@ def radio_fix_3d(track, sources, links, index=None, max_horizontal_sigma=MAX_HOR
             in_view.append(ok)
     N[~oneway, 3, 3] = 1.0
     N[~oneway, 0:3, 3] = N[~oneway, 3, 0:3] = 0.0
-    P = _inverse_where_observable(N, used >= np.where(oneway, 4, 3))
+    P = inverse_where_observable(N, used >= np.where(oneway, 4, 3))
     d = np.diagonal(P, axis1=-2, axis2=-1)
     h = np.sqrt(d[:, 0] + d[:, 1])
     fix = np.isfinite(h) & (h <= max_horizontal_sigma) & np.isfinite(d[:, 2])

@@ -17,7 +17,7 @@ simulation is in Systems Tool Kit; what we could read does not state the grid, t
 span, the step, the epoch, the propagator, nor how availability is defined.
 
 Ours (:func:`grid_dop`, :func:`epoch_statistics`, :func:`step_convergence`): the DOP of
-:func:`lunarnav.aiding.models.radiofix.dop` (3-D + clock, equal-weight pseudoranges) at every grid
+:func:`lunarnav.aiding.models.dilution.dop` (3-D + clock, equal-weight pseudoranges) at every grid
 point and epoch; a fix is *available* where at least four satellites are above the mask and
 the geometry matrix's condition number (:func:`geometry_condition`) is at most a cut
 (``published.navi613.cond_max``); the epochs above it are flagged near-singular and counted.
@@ -42,7 +42,7 @@ Stated in the abstract (V): with LCNS ranging, a LOLA DEM altitude constraint, a
 navigation-grade IMU and an OCXO, a 3-sigma position accuracy of less than 10 m; the
 DEM-aided solution gives a position with only 3 satellites in view ("availability is
 substantially improved": no number in what we read). Ours: the availability gain of the
-surface-held fix (:func:`lunarnav.aiding.models.radiofix.dop` with the height known: three
+surface-held fix (:func:`lunarnav.aiding.models.dilution.dop` with the height known: three
 satellites suffice) over the 3-D fix on the navi.613 grid (:func:`navi613_statistics`,
 ``surface_availability``), and the 3-sigma of the aided south-pole case after its filter
 has converged from the landing-site prior (``published.navi613.melman_after_s``; read from
@@ -65,7 +65,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from lunarnav.aiding.models.radiofix import dop
+from lunarnav.aiding.models.dilution import dop
 from lunarnav.core import frames
 from lunarnav.core.constants import DEG, R_MOON
 from lunarnav.sky import geometry as _sky
@@ -229,7 +229,7 @@ class EpochDop:
     Attributes
     ----------
     hdop, vdop, pdop : (P, T)
-        DOPs of the 3-D + clock fix (:func:`lunarnav.aiding.models.radiofix.dop`); NaN where fewer
+        DOPs of the 3-D + clock fix (:func:`lunarnav.aiding.models.dilution.dop`); NaN where fewer
         than four satellites are in view or the normal matrix is numerically singular.
     surface_hdop : (P, T)
         HDOP of the surface-held fix (height known: three satellites suffice).

@@ -13,7 +13,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from lunarnav.aiding.trades.trades import distance_figures
+from lunarnav.aiding.trades.summary import distance_figures
 from lunarnav.report.plots.style import GRID_ALPHA, caption_legend, cycle_color, suptitle
 from lunarnav.study.rover_anchors import SCORECARD_LINES
 
@@ -31,8 +31,8 @@ def scorecard_figure(datasets, title=None):
     title : str or None
 
     Each sensor set's worst point (its largest 3-sigma against the distance driven after
-    :data:`~lunarnav.aiding.trades.trades.MIN_DISTANCE_M`, the summary's figure of merit,
-    :func:`~lunarnav.aiding.trades.trades.distance_figures`) is circled (line gid
+    :data:`~lunarnav.aiding.trades.summary.MIN_DISTANCE_M`, the summary's figure of merit,
+    :func:`~lunarnav.aiding.trades.summary.distance_figures`) is circled (line gid
     ``worst:<architecture>``).
 
     Returns

@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.cm import ScalarMappable
 from matplotlib.colors import ListedColormap, Normalize
 
-from lunarnav.aiding.models import radiofix
+from lunarnav.aiding.models import dilution
 from lunarnav.core.constants import HOUR
 from lunarnav.io.netcdf import elapsed_seconds
 from lunarnav.report.plots.style import GRID_ALPHA, caption_legend, cycle_color, suptitle, wrap_title
@@ -324,8 +324,8 @@ def relay_dop(sky):
 
     Returns
     -------
-    lunarnav.aiding.models.radiofix.Dop
-        3-D position + clock, unweighted (:func:`lunarnav.aiding.models.radiofix.dop`), per time; NaN
+    lunarnav.aiding.models.dilution.Dop
+        3-D position + clock, unweighted (:func:`lunarnav.aiding.models.dilution.dop`), per time; NaN
         where fewer than 4 relays are usable. The line of sight is
         ``(cos el sin az, cos el cos az, sin el)`` in east/north/up.
     """
@@ -334,7 +334,7 @@ def relay_dop(sky):
     el = sky["elevation"].transpose("time", "source").values[:, relay]
     los = np.stack([np.cos(el) * np.sin(az), np.cos(el) * np.cos(az), np.sin(el)], axis=-1)
     used = sky["visible"].transpose("time", "source").values[:, relay].astype(bool)
-    return radiofix.dop(los, used)
+    return dilution.dop(los, used)
 
 
 def in_view_figure(skies, title=None):
