@@ -35,6 +35,15 @@ LIGHT = {
     "lunarnav.study.rover_anchors": ("numba", "scipy", "lunarnav.aiding", "lunarnav.sky"),
     "lunarnav.aiding.filter.consistency": ("numba", "scipy.stats", "lunarnav.aiding.montecarlo"),
     # the summary numbers and the DOP: numpy only, not the filter, the rover sensors or the LinCov
+    # a sweep summary's point paths and statistics: not the engines, the aiding case or the sky
+    "lunarnav.study.sweeps_paths": ("lunarnav.study.sweeps", "lunarnav.aiding", "lunarnav.sky", "skyfield"),
+    "lunarnav.study.sweeps_summary": (
+        "lunarnav.study.run",
+        "lunarnav.study.aiding_config",
+        "lunarnav.aiding",
+        "lunarnav.sky",
+        "skyfield",
+    ),
     "lunarnav.aiding.trades.summary": ("numba", "scipy", "lunarnav.aiding.filter", "lunarnav.aiding.models"),
     "lunarnav.aiding.models.dilution": (
         "numba",
