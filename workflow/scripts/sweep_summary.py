@@ -2,7 +2,7 @@
 
 Reads every point file, reduces each track to its peak and final 1- and 3-sigma
 horizontal and up error (and max |error| for the Monte Carlo) with
-:func:`lunarnav.study.sweep_points.sweep_point_stats`, and writes ``summary.nc`` (dims point,
+:func:`lunarnav.study.sweeps_summary.sweep_point_stats`, and writes ``summary.nc`` (dims point,
 track), ``summary.csv`` and ``summary.png`` (:func:`lunarnav.report.plots.sweeps.sweep_summary_figure`).
 
 Outside Snakemake, with the rule's own input, output and params (:func:`_helpers.mock_snakemake`)::
@@ -21,7 +21,7 @@ from lunarnav.io import netcdf, products
 from lunarnav.report import table_writer
 from lunarnav.report.plots.style import save_figure
 from lunarnav.report.plots.sweeps import sweep_summary_figure
-from lunarnav.study import sweep_points  # noqa: E402
+from lunarnav.study import sweeps_summary  # noqa: E402
 
 _METHOD = {"lincov": "LinCov", "montecarlo": "Monte Carlo", "aiding": "aided filter"}
 
@@ -30,7 +30,7 @@ def main(job):
     log = _helpers.configure_logging(job)
     sweep = job.params.sweep
     paths = list(sweep["paths"])
-    rows = sweep_points.summary_from_points(sweep, job.input.points)
+    rows = sweeps_summary.summary_from_points(sweep, job.input.points)
     grid_params = [p for p, _ in sweep["grid"]]
     table_writer.write_table(pd.DataFrame(rows), job.output.csv, float_format=None)
     ds = products.sweep_summary_dataset(rows, sweep, grid_params, snakemake_job=_helpers.under_snakemake(job))

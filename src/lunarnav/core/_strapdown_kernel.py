@@ -24,14 +24,6 @@ from lunarnav.core.jit import njit
 BLOCK = 256
 
 
-@njit(cache=True, fastmath=False)
-def _put(dst, v, j, e, n, u):  # pragma: no cover - compiled
-    """``dst[v, j] = (e, n, u)``."""
-    dst[v, j, 0] = e
-    dst[v, j, 1] = n
-    dst[v, j, 2] = u
-
-
 # --------------------------------------------------------------------------- per-step pieces
 # Compiled with inline="always": numba inlines them into the caller's IR, so they take the
 # caller's fast-math setting and cost nothing over writing the lines out (measured with
@@ -221,9 +213,9 @@ def strapdown_history(
             n_buf = 0
         while k == next_check:
             j = order[j_check]
-            _put(at_check, 0, j, re, rn, ru)
-            _put(at_check, 1, j, ve, vn, vu)
-            _put(at_check, 2, j, ae, an, au)
+            at_check[0, j, 0], at_check[0, j, 1], at_check[0, j, 2] = re, rn, ru
+            at_check[1, j, 0], at_check[1, j, 1], at_check[1, j, 2] = ve, vn, vu
+            at_check[2, j, 0], at_check[2, j, 1], at_check[2, j, 2] = ae, an, au
             j_check += 1
             next_check = check_idx[order[j_check]] if j_check < n_checks else -1
         if k == next_store:
