@@ -112,10 +112,12 @@ def write_batch(result, path, storage, epoch, frame="enu"):
     ds = batch_dataset(result, epoch, storage, frame)
     worst = {}
     bounded = storage.dtype != "float64" or storage.significant_digits is not None
+    # the statistics and parameters in one chunk (the cube reads them whole); the stored
+    # errors one history a chunk (lunarnav.io.storage.encoding: a replay reads one chunk)
+    whole = max(1, ds.sizes["history"])
 
-    def record(name, stored, x, target):
-        err = float(np.max(np.abs(stored - x))) if x.size else 0.0
-        limit = _storage_bound(storage, x)
+    def record(name, err, peak, target):
+        limit = relative_error_bound(storage) * peak
         if bounded and err > limit * (1 + 1e-12):
             raise RuntimeError(f"{path}: {name} stored with error {err:.3g} above its bound {limit:.3g}")
         worst[name] = err
@@ -129,13 +131,17 @@ def write_batch(result, path, storage, epoch, frame="enu"):
 
         for name in storage.variables:
             x = ds[name].values
-            record(name, x.astype(storage.dtype).astype(float), x, in_memory)
+            # cast once, into the file's (history, enu, time) C order: netCDF4 then writes this
+            # buffer as it is, the checksum hashes it, and nothing is cast again
+            stored = np.empty(x.shape, dtype=storage.dtype)
+            stored[...] = x
+            record(name, *_difference_and_peak(stored, x), in_memory)
+            var = ds[name].variable
+            ds[name] = xr.Variable(var.dims, stored, var.attrs)
         # the checksum of the values as they read back (the stored dtype): lunarnav.io.netcdf._load
         # checks it, so a batch damaged after it was written is caught before a cube is built on it
-        ds.attrs[DIGEST_ATTR] = content_digest(
-            ds, stored_dtypes=dict.fromkeys(storage.variables, storage.dtype)
-        )
-        write_netcdf(ds, path, encodings=stored_encodings(ds, storage), digest=False)
+        ds.attrs[DIGEST_ATTR] = content_digest(ds)
+        write_netcdf(ds, path, whole, encodings=stored_encodings(ds, storage), digest=False)
         return worst
 
     def measure(tmp):
@@ -150,19 +156,38 @@ def write_batch(result, path, storage, epoch, frame="enu"):
                 nc[name].setncattr("archived_max_abs_error", err)
 
             for name in storage.variables:
-                record(name, nc[name][:].astype(float), ds[name].values, in_file)
+                record(name, *_difference_and_peak(np.asarray(nc[name][:]), ds[name].values), in_file)
         with xr.open_dataset(tmp, engine="netcdf4", decode_times=False) as back:
             back = back.load()
         back.attrs = {}
         with netCDF4.Dataset(tmp, "a") as nc:  # the checksum of the values netCDF-C quantized
             nc.setncattr(DIGEST_ATTR, content_digest(back))
 
-    write_netcdf(ds, path, encodings=stored_encodings(ds, storage), digest=False, finish=measure)
+    write_netcdf(ds, path, whole, encodings=stored_encodings(ds, storage), digest=False, finish=measure)
     return worst
 
 
-def _storage_bound(storage, x):
-    return relative_error_bound(storage) * (float(np.max(np.abs(x))) if x.size else 0.0)
+#: Histories compared at a time by :func:`_difference_and_peak` (bounded temporaries).
+_COMPARE_HISTORIES = 64
+
+
+def _difference_and_peak(stored, x):
+    """``max |stored - x|`` (in float64) and ``max |x|`` of two arrays of shape (history, ...).
+
+    Both are maxima of exactly widened or correctly rounded element-wise values (NaN
+    propagates, as ``np.max``), so taking them ``_COMPARE_HISTORIES`` histories at a time gives
+    the same floats as over the whole arrays, without a float64 copy of the batch. 0 for
+    empty arrays.
+    """
+    err = peak = 0.0
+    for a in range(0, x.shape[0], _COMPARE_HISTORIES):
+        xs = x[a : a + _COMPARE_HISTORIES]
+        if not xs.size:
+            continue
+        d = np.subtract(stored[a : a + _COMPARE_HISTORIES], xs, dtype=float)
+        err = float(np.max([err, np.max(np.abs(d, out=d))]))
+        peak = float(np.max([peak, np.max(np.abs(xs))]))
+    return err, peak
 
 
 def read_batch_index(path):
@@ -326,7 +351,7 @@ def write_cube(
     ds = cube_dataset(
         parts, truth, noise, resolved, track, files, sums, snakemake_job=snakemake_job, mc_covariance=mc
     )
-    write_netcdf(ds, path)
+    write_netcdf(ds, path, chunk_history=max(1, ds.sizes["history"]))  # an index is read whole
     return ds
 
 

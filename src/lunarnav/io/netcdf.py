@@ -195,15 +195,30 @@ def _raise_if_full(exc, tmp):
         raise OSError(errno.ENOSPC, "No space left on device") from exc
 
 
-def _canonical_bytes(values):
+#: Elements converted at a time when a variable's values are hashed (8 MiB of float64): the
+#: checksum never holds a second copy of a large variable, and hashlib releases the GIL on it.
+_DIGEST_BLOCK = 1 << 20
+
+
+def _hash_canonical(h, values, block=_DIGEST_BLOCK):
+    """Feed ``h`` the canonical bytes of ``values``: integers as little-endian int64, floats as
+    little-endian float64 (so a float32 variable hashes as the float64 of its values), C order;
+    labels as their str joined by NUL.
+
+    Numbers are converted ``block`` elements at a time: the same byte stream as converting the
+    whole array at once (a hash of consecutive pieces is the hash of their concatenation).
+    """
     a = np.asarray(values)
     if a.dtype.kind in "USO":
-        return "\0".join(str(x.decode() if isinstance(x, bytes) else x) for x in a.ravel()).encode()
-    if a.dtype.kind in "biu":
-        a = a.astype("<i8")
-    elif a.dtype.kind == "f":
-        a = a.astype("<f8")
-    return np.ascontiguousarray(a).tobytes()
+        h.update("\0".join(str(x.decode() if isinstance(x, bytes) else x) for x in a.ravel()).encode())
+        return
+    target = "<i8" if a.dtype.kind in "biu" else "<f8" if a.dtype.kind == "f" else None
+    flat = a.reshape(-1)  # C order (a copy only when ``a`` is not C-contiguous)
+    if target is None:
+        h.update(np.ascontiguousarray(flat).tobytes())
+        return
+    for i in range(0, flat.size, block):
+        h.update(np.ascontiguousarray(flat[i : i + block], dtype=target))
 
 
 def content_digest(ds, stored_dtypes=None):
@@ -218,16 +233,16 @@ def content_digest(ds, stored_dtypes=None):
     stored_dtypes : dict or None
         ``{variable: dtype}`` of variables stored in a narrower type than in memory (a
         batch's float32 errors): their values are hashed as they read back, one variable
-        at a time.
+        at a time. A variable already held in its stored dtype is hashed as it is.
     """
     h = hashlib.sha256()
     for name in sorted(ds.variables):
         var = ds.variables[name]
         h.update(f"{name}|{','.join(var.dims)}|{var.shape}|".encode())
         values = var.values
-        if stored_dtypes and name in stored_dtypes:
+        if stored_dtypes and name in stored_dtypes and values.dtype != np.dtype(stored_dtypes[name]):
             values = values.astype(stored_dtypes[name])
-        h.update(_canonical_bytes(values))
+        _hash_canonical(h, values)
     return h.hexdigest()
 
 
