@@ -22,6 +22,14 @@ covariance reads them) are CPU time (``time.process_time``, best of ``--repeat``
 shared machine the figure other work moves least. ``ratio`` is the file over the raw float32
 values; ``read_one`` the wall time to read one history's position error (a replay). Use
 ``--n 500`` (the histories of a job) for figures comparable with a job's.
+
+``--job`` measures the write path of a propagation job with the default storage: the
+histories propagated at the stored step as the job does (the kernel writes only the stored
+samples, so the arrays are contiguous, unlike the strided views of the tables above), then
+:func:`lunarnav.io.archive.write_batch` (cast, bound check, checksum, compression, atomic
+write) timed in CPU, best of ``--repeat``::
+
+    write_batch_cpu_ms_per_history  file_MB
 """
 
 import argparse
@@ -122,12 +130,29 @@ def codec_table(res, t, repeat, tmp):
         )
 
 
+def job_write(track, model, h, t, checks, repeat):
+    """Print the write path of a propagation job (``--job``, see the module docstring)."""
+    st = storage.resolve_storage({}, "archive", 1.0, float(t[-1]))
+    res = propagate_batch(track, model, 1, h, "surface", storage.store_stride(st, 1.0), checks, st.variables)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "b.nc"
+        w = np.inf
+        for _ in range(repeat):
+            c0 = time.process_time()
+            archive.write_batch(res, path, st, "2006-05-01T00:00:00Z")
+            w = min(w, time.process_time() - c0)
+        print(f"# load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+        print("write_batch_cpu_ms_per_history  file_MB")
+        print(f"{1e3 * w / h.size:>30.3f}{path.stat().st_size / 1e6:>9.1f}")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=100)
     ap.add_argument("--hours", type=float, default=6.0)
     ap.add_argument("--codecs", action="store_true", help="the codec table of the default storage")
-    ap.add_argument("--repeat", type=int, default=3, help="best of (--codecs)")
+    ap.add_argument("--repeat", type=int, default=3, help="best of (--codecs, --job)")
+    ap.add_argument("--job", action="store_true", help="the write path of a propagation job")
     args = ap.parse_args(argv)
     t = tracks.time_grid(args.hours * 3600.0, 1.0)
     track = tracks.make_track(tracks.preset("circle"), t)
@@ -135,6 +160,9 @@ def main(argv=None):
     h = np.arange(args.n)
     checks = navigation_errors.checkpoint_times(t)
     propagate_batch(track, model, 1, h[:1], "surface", 1, checks, ())  # compile
+    if args.job:
+        job_write(track, model, h, t, checks, args.repeat)
+        return
     t0 = time.perf_counter()
     res = propagate_batch(
         track, model, 1, h, "surface", 1, navigation_errors.checkpoint_times(t), storage.ERROR_VARIABLE_NAMES
