@@ -55,7 +55,7 @@ from lunarnav.io.products import (
     index_variables,
     stored_encodings,
 )
-from lunarnav.io.storage import relative_error_bound
+from lunarnav.io.storage import archived_error, relative_error_bound
 
 __all__ = [
     "CARD",
@@ -112,8 +112,7 @@ def write_batch(result, path, storage, epoch, frame="enu"):
     ds = batch_dataset(result, epoch, storage, frame)
     worst = {}
     bounded = storage.dtype != "float64" or storage.significant_digits is not None
-    # the statistics and parameters in one chunk (the cube reads them whole); the stored
-    # errors one history a chunk (lunarnav.io.storage.encoding: a replay reads one chunk)
+    # statistics and parameters in one chunk (read whole); stored errors per history (storage.encoding)
     whole = max(1, ds.sizes["history"])
 
     def record(name, err, peak, target):
@@ -131,11 +130,10 @@ def write_batch(result, path, storage, epoch, frame="enu"):
 
         for name in storage.variables:
             x = ds[name].values
-            # cast once, into the file's (history, enu, time) C order: netCDF4 then writes this
-            # buffer as it is, the checksum hashes it, and nothing is cast again
+            # cast once into the file's C order: netCDF4 writes this buffer, the checksum hashes it
             stored = np.empty(x.shape, dtype=storage.dtype)
             stored[...] = x
-            record(name, *_difference_and_peak(stored, x), in_memory)
+            record(name, *archived_error(stored, x), in_memory)
             var = ds[name].variable
             ds[name] = xr.Variable(var.dims, stored, var.attrs)
         # the checksum of the values as they read back (the stored dtype): lunarnav.io.netcdf._load
@@ -156,7 +154,7 @@ def write_batch(result, path, storage, epoch, frame="enu"):
                 nc[name].setncattr("archived_max_abs_error", err)
 
             for name in storage.variables:
-                record(name, *_difference_and_peak(np.asarray(nc[name][:]), ds[name].values), in_file)
+                record(name, *archived_error(np.asarray(nc[name][:]), ds[name].values), in_file)
         with xr.open_dataset(tmp, engine="netcdf4", decode_times=False) as back:
             back = back.load()
         back.attrs = {}
@@ -165,29 +163,6 @@ def write_batch(result, path, storage, epoch, frame="enu"):
 
     write_netcdf(ds, path, whole, encodings=stored_encodings(ds, storage), digest=False, finish=measure)
     return worst
-
-
-#: Histories compared at a time by :func:`_difference_and_peak` (bounded temporaries).
-_COMPARE_HISTORIES = 64
-
-
-def _difference_and_peak(stored, x):
-    """``max |stored - x|`` (in float64) and ``max |x|`` of two arrays of shape (history, ...).
-
-    Both are maxima of exactly widened or correctly rounded element-wise values (NaN
-    propagates, as ``np.max``), so taking them ``_COMPARE_HISTORIES`` histories at a time gives
-    the same floats as over the whole arrays, without a float64 copy of the batch. 0 for
-    empty arrays.
-    """
-    err = peak = 0.0
-    for a in range(0, x.shape[0], _COMPARE_HISTORIES):
-        xs = x[a : a + _COMPARE_HISTORIES]
-        if not xs.size:
-            continue
-        d = np.subtract(stored[a : a + _COMPARE_HISTORIES], xs, dtype=float)
-        err = float(np.max([err, np.max(np.abs(d, out=d))]))
-        peak = float(np.max([peak, np.max(np.abs(xs))]))
-    return err, peak
 
 
 def read_batch_index(path):

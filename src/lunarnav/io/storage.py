@@ -3,8 +3,9 @@ time step and stored variables (the ``archive:`` mapping of a scenario).
 
 One home for the storage facts: the defaults (:data:`ARCHIVE_DEFAULTS`), the allowed
 values, the NetCDF encoding they give (:func:`encoding`), the CF-1.11 section 8.4
-``quantization`` container variable (:func:`quantization_container`) and the a-priori
-bound of the archived error (:func:`relative_error_bound`).
+``quantization`` container variable (:func:`quantization_container`), the a-priori
+bound of the archived error (:func:`relative_error_bound`) and its measure on writing
+(:func:`archived_error`).
 
 Defaults, chosen by measurement (``benchmarks/storage.py``, 100 histories of 6 h of the
 paper's circle on this machine): ``float32`` + zlib level 1 + shuffle, every 10 s. At the
@@ -28,11 +29,15 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+import numpy as np
+
 from lunarnav.core.errors import fail
 from lunarnav.core.navigation_errors import ERROR_VARIABLES
 
 __all__ = [
     "ARCHIVE_DEFAULTS",
+    "COMPARE_HISTORIES",
+    "archived_error",
     "CODECS",
     "DTYPES",
     "ERROR_VARIABLE_NAMES",
@@ -341,3 +346,27 @@ def relative_error_bound(storage):
         q = 2.0**-nsd if storage.quantize_mode == "BitRound" else 10.0 ** (1 - nsd)
         rel = max(rel, q)
     return rel
+
+
+#: Histories compared at a time by :func:`archived_error` (bounded temporaries).
+COMPARE_HISTORIES = 64
+
+
+def archived_error(stored, x):
+    """``max |stored - x|`` (in float64) and ``max |x|`` of two arrays of shape (history, ...):
+    the archived error of stored values and the scale of :func:`relative_error_bound`.
+
+    Both are maxima of exactly widened or correctly rounded element-wise values (NaN
+    propagates, as ``np.max``), so taking them ``COMPARE_HISTORIES`` histories at a time gives
+    the same floats as over the whole arrays, without a float64 copy of the batch. 0 for
+    empty arrays.
+    """
+    err = peak = 0.0
+    for a in range(0, x.shape[0], COMPARE_HISTORIES):
+        xs = x[a : a + COMPARE_HISTORIES]
+        if not xs.size:
+            continue
+        d = np.subtract(stored[a : a + COMPARE_HISTORIES], xs, dtype=float)
+        err = float(np.max([err, np.max(np.abs(d, out=d))]))
+        peak = float(np.max([peak, np.max(np.abs(xs))]))
+    return err, peak
