@@ -27,10 +27,12 @@ codec"): a fixed start-up ``S`` per job (the interpreter, the library, numba's c
 kernels, the truth rebuilt and checked, dask on the first xarray variable: about 2 s of CPU)
 and per history ``c`` to propagate (2.9 ms of CPU for 6 h at 1 Hz) plus ``w`` to cast,
 check, checksum, compress and write (2.5-2.7 ms with zlib level 1 + shuffle, 1.7 ms
-uncompressed). The stage's CPU is ``J S + 2 N (c + w)`` for ``J = 2 N / n`` jobs of ``n``
-histories: 500 per job spend 80 s of it on start-ups, 2,500 per job 16 s. Larger jobs save
-little more (4 jobs of 5,000: 8 s) but need twice the memory (2,500 per job peak near 1 GB:
-the stored errors in float64, their concatenation and the float32 copy written) and leave
+uncompressed; 1.2-1.6 ms with zlib since the write path casts once and a batch's statistics
+are one chunk: ``benchmarks/storage.py --job``). The stage's CPU is ``J S + 2 N (c + w)``
+for ``J = 2 N / n`` jobs of ``n`` histories: 500 per job spend 80 s of it on start-ups,
+2,500 per job 16 s. Larger jobs save little more (4 jobs of 5,000: 8 s) but need twice the
+memory (2,500 per job peak near 1 GB: the stored errors in float64, their concatenation and
+the float32 copy written) and leave
 one core idle in the last round; 4 jobs per track keep both cores busy while the other
 track's truth and noise are built. The per-job figures of the run are printed after the
 stage table (``propagate jobs``).
