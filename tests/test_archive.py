@@ -2,6 +2,7 @@
 storage bounds, CF with quantization, manifest, damaged files, the console script."""
 
 import errno
+import hashlib
 import json
 import subprocess
 import sys
@@ -393,3 +394,54 @@ def test_a_batch_edited_after_writing_is_refused_by_the_cube_naming_it(tmp_path,
     assert (
         msg.startswith(f"{files[1]}: damaged file (its content checksum does not match") and "\n" not in msg
     )
+
+
+def test_batch_statistics_in_one_chunk_errors_one_history_a_chunk_and_checksum_by_definition(lossless):
+    """The write path's layout and checksum (README, "The 10,000 x 2 archive"): the stored errors
+    one history a chunk (a replay reads one), everything else along history in one chunk; the
+    content checksum is the SHA-256 of names, dims, shapes and float64 / int64 values however the
+    values are fed to the hash."""
+    sc, track, r, files = lossless
+    batch = sorted((r / "runs/s/circle").glob("batch*.nc"))[0]
+    with netCDF4.Dataset(batch) as nc:
+        n_hist = nc.dimensions["history"].size
+        for name, var in nc.variables.items():
+            if "history" not in var.dimensions or var.chunking() == "contiguous":
+                continue
+            first = var.chunking()[var.dimensions.index("history")]
+            assert first == (1 if name in NAMES else n_hist), name
+    with netCDF4.Dataset(r / "cubes/s/circle.nc") as nc:
+        n_cube = nc.dimensions["history"].size
+        for name, var in nc.variables.items():
+            if "history" in var.dimensions and var.chunking() != "contiguous":
+                assert var.chunking()[var.dimensions.index("history")] == n_cube, name
+    ds = xr.open_dataset(batch, engine="netcdf4", decode_times=False).load()
+    recorded = ds.attrs[netcdf.DIGEST_ATTR]
+    ds.attrs = {}
+    h = hashlib.sha256()  # the definition, each variable converted whole
+    for name in sorted(ds.variables):
+        var = ds.variables[name]
+        h.update(f"{name}|{','.join(var.dims)}|{var.shape}|".encode())
+        a = var.values
+        if a.dtype.kind in "USO":
+            h.update("\0".join(str(x.decode() if isinstance(x, bytes) else x) for x in a.ravel()).encode())
+        else:
+            h.update(np.ascontiguousarray(a.astype("<i8" if a.dtype.kind in "biu" else "<f8")).tobytes())
+    assert netcdf.content_digest(ds) == h.hexdigest() == recorded
+    x = ds["position_error"].values
+    whole, pieces = hashlib.sha256(), hashlib.sha256()
+    netcdf._hash_canonical(whole, x, block=x.size)
+    netcdf._hash_canonical(pieces, x, block=7)  # pieces that cut histories and axes
+    assert whole.hexdigest() == pieces.hexdigest()
+
+
+def test_archived_error_is_the_maximum_over_the_whole_batch_whatever_the_block(monkeypatch):
+    rng = np.random.default_rng(3)
+    x = rng.normal(scale=5e3, size=(11, 3, 40))  # metres: a 6-h position error's scale
+    stored = x.astype(np.float32)
+    want = (float(np.max(np.abs(stored.astype(float) - x))), float(np.max(np.abs(x))))
+    for block in (1, 4, 64):
+        monkeypatch.setattr(storage, "COMPARE_HISTORIES", block)
+        assert storage.archived_error(stored, x) == want
+    assert want[0] <= 2.0**-24 * want[1]  # round to nearest float32
+    assert storage.archived_error(stored[:0], x[:0]) == (0.0, 0.0)
