@@ -55,7 +55,7 @@ from lunarnav.io.products import (
     index_variables,
     stored_encodings,
 )
-from lunarnav.io.storage import relative_error_bound
+from lunarnav.io.storage import archived_error, relative_error_bound
 
 __all__ = [
     "CARD",
@@ -112,10 +112,11 @@ def write_batch(result, path, storage, epoch, frame="enu"):
     ds = batch_dataset(result, epoch, storage, frame)
     worst = {}
     bounded = storage.dtype != "float64" or storage.significant_digits is not None
+    # statistics and parameters in one chunk (read whole); stored errors per history (storage.encoding)
+    whole = max(1, ds.sizes["history"])
 
-    def record(name, stored, x, target):
-        err = float(np.max(np.abs(stored - x))) if x.size else 0.0
-        limit = _storage_bound(storage, x)
+    def record(name, err, peak, target):
+        limit = relative_error_bound(storage) * peak
         if bounded and err > limit * (1 + 1e-12):
             raise RuntimeError(f"{path}: {name} stored with error {err:.3g} above its bound {limit:.3g}")
         worst[name] = err
@@ -129,13 +130,16 @@ def write_batch(result, path, storage, epoch, frame="enu"):
 
         for name in storage.variables:
             x = ds[name].values
-            record(name, x.astype(storage.dtype).astype(float), x, in_memory)
+            # cast once into the file's C order: netCDF4 writes this buffer, the checksum hashes it
+            stored = np.empty(x.shape, dtype=storage.dtype)
+            stored[...] = x
+            record(name, *archived_error(stored, x), in_memory)
+            var = ds[name].variable
+            ds[name] = xr.Variable(var.dims, stored, var.attrs)
         # the checksum of the values as they read back (the stored dtype): lunarnav.io.netcdf._load
         # checks it, so a batch damaged after it was written is caught before a cube is built on it
-        ds.attrs[DIGEST_ATTR] = content_digest(
-            ds, stored_dtypes=dict.fromkeys(storage.variables, storage.dtype)
-        )
-        write_netcdf(ds, path, encodings=stored_encodings(ds, storage), digest=False)
+        ds.attrs[DIGEST_ATTR] = content_digest(ds)
+        write_netcdf(ds, path, whole, encodings=stored_encodings(ds, storage), digest=False)
         return worst
 
     def measure(tmp):
@@ -150,19 +154,15 @@ def write_batch(result, path, storage, epoch, frame="enu"):
                 nc[name].setncattr("archived_max_abs_error", err)
 
             for name in storage.variables:
-                record(name, nc[name][:].astype(float), ds[name].values, in_file)
+                record(name, *archived_error(np.asarray(nc[name][:]), ds[name].values), in_file)
         with xr.open_dataset(tmp, engine="netcdf4", decode_times=False) as back:
             back = back.load()
         back.attrs = {}
         with netCDF4.Dataset(tmp, "a") as nc:  # the checksum of the values netCDF-C quantized
             nc.setncattr(DIGEST_ATTR, content_digest(back))
 
-    write_netcdf(ds, path, encodings=stored_encodings(ds, storage), digest=False, finish=measure)
+    write_netcdf(ds, path, whole, encodings=stored_encodings(ds, storage), digest=False, finish=measure)
     return worst
-
-
-def _storage_bound(storage, x):
-    return relative_error_bound(storage) * (float(np.max(np.abs(x))) if x.size else 0.0)
 
 
 def read_batch_index(path):
@@ -326,7 +326,7 @@ def write_cube(
     ds = cube_dataset(
         parts, truth, noise, resolved, track, files, sums, snakemake_job=snakemake_job, mc_covariance=mc
     )
-    write_netcdf(ds, path)
+    write_netcdf(ds, path, chunk_history=max(1, ds.sizes["history"]))  # an index is read whole
     return ds
 
 
