@@ -11,6 +11,7 @@ beacon beyond the near field against the whole masks' profiles.
 """
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -102,3 +103,38 @@ def test_far_beacon_flags_are_the_whole_masks(stretch):
     got, ref, ground = beacon_flags(option, tm, up, north, 12e3, lambda j: whole_mask(option, tm, j)[2])
     assert ground.min() > 7e3
     assert np.array_equal(got, ref)
+
+
+def test_ray_bounds_hold_a_block_across_north():
+    # one block (a cap of 3 km radius, 20 km due north of the anchor, heights up to 1 km): the
+    # rays it spans lie on both sides of the north axis (bins 0... and ...719); every point of the
+    # cap is under the bound of the ray (bin) through it, seen from the observer 2 m up, the exact
+    # elevation atan2(r cos theta - H0, r sin theta) of docs/physics.md#terrain
+    C = np.eye(3)  # columns east, north, up
+    up, north = C[:, 2], C[:, 1]
+    th_c, rad = 20e3 / R_MOON, 3e3 / R_MOON
+    centre = math.cos(th_c) * up + math.sin(th_c) * north
+
+    block = SimpleNamespace(height=np.array([1000.0]), centre=centre[None, :].copy(), radius=np.array([rad]))
+
+    H0 = R_MOON + 2.0
+    n_az = 720
+    out = hb.ray_bounds(block, C, n_az, 6e3 / R_MOON, 300e3 / R_MOON, H0, 0.0)
+    assert out[0] > -0.5 * math.pi and out[-1] > -0.5 * math.pi  # the wrap at north
+    assert out[n_az // 2] == -0.5 * math.pi  # due south: no terrain
+    rng = np.random.default_rng(5)
+    # random points of the cap: tangent offsets within its angular radius, heights up to 1 km
+    e1 = np.array([1.0, 0.0, 0.0])
+    e2 = np.cross(centre, e1)
+    rho = rad * np.sqrt(rng.random(20000))
+    phi = 2.0 * math.pi * rng.random(20000)
+    v = np.cos(rho)[:, None] * centre + np.sin(rho)[:, None] * (
+        np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2
+    )
+    r = R_MOON + 1000.0 * rng.random(20000)
+    theta = np.arccos(np.clip(v @ up, -1.0, 1.0))
+    el = np.arctan2(r * np.cos(theta) - H0, r * np.sin(theta))
+    az = np.mod(np.arctan2(v @ C[:, 0], v @ north), 2.0 * math.pi)
+    bins = np.floor(az / (2.0 * math.pi / n_az)).astype(int) % n_az
+    assert len(np.unique(bins)) >= 34  # the cap spans 2 asin(3 / 20) = 17.3 deg of azimuth: 35 bins
+    assert np.all(el <= out[bins])

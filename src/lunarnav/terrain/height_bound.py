@@ -263,10 +263,15 @@ def _ray_bounds(up, east, north, n_az, th0, th1, H0, tau, height, centre, radius
             k1 = int(math.ceil((alpha + d) / step - 0.5)) + 1
             if k1 - k0 + 1 >= n_az:
                 k0, k1 = 0, n_az - 1
-        for k in range(k0, k1 + 1):
-            r = k % n_az
-            if e > out[r]:
-                out[r] = e
+        # the bins k0..k1 modulo n_az, as runs of consecutive bins (one modulo per run, not per bin)
+        k = k0
+        while k <= k1:
+            r0 = k % n_az
+            n = min(k1 - k, n_az - 1 - r0) + 1
+            for r in range(r0, r0 + n):
+                if e > out[r]:
+                    out[r] = e
+            k += n
     return out
 
 
