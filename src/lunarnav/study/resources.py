@@ -148,12 +148,14 @@ TRACK_VALUES = 54
 #: the job, no cache yet). 355e6 B = 339 MiB lies within [308, 2 x 187] MiB with some 10 % on
 #: either side, so every job's request is between its need and twice it.
 BASE_MEMORY = 355e6
-#: Resident memory of a job whose code imports no numba (the sites and latitude reports:
-#: pandas, xarray, matplotlib only; ``lunarnav.study.codedeps`` lists their modules). Measured
-#: on the tiny study as each job's exact peak (``VmHWM``, logged by the workflow scripts as they
-#: exit; Snakemake's 0.5-s samples caught sites_report at 77 MiB on one machine): 145 MiB
-#: (sites_report) to 185 MiB (sites_table); 240e6 B = 229 MiB lies within [185, 2 x 145] MiB.
-REPORT_BASE_MEMORY = 240e6
+#: Resident memory of a job whose code imports no numba and no scipy (the sites and latitude
+#: reports: pandas, xarray, matplotlib only; ``lunarnav.study.codedeps`` lists their modules).
+#: Measured on the tiny study as each job's exact peak (``VmHWM``, logged by the workflow
+#: scripts as they exit), 2026-12-25, after the report modules stopped loading numba and scipy
+#: (``tests/test_job_start.py``): 86.5 MiB (sites_report; the latitude report imports the same
+#: modules, 82 MiB after its imports) to 132.6 MiB (sites_table, whose default-run peak is
+#: :data:`MEASURED_PEAK_MIB`'s floor); 155e6 B = 148 MiB lies within [132.6, 2 x 86.5] MiB.
+REPORT_BASE_MEMORY = 155e6
 #: Bytes of a NetCDF file besides its arrays (CF/ACDD attributes, provenance, the resolved
 #: configuration, HDF5 metadata; measured: 60-70 kB).
 NETCDF_FILE_BYTES = 80e3
@@ -673,9 +675,10 @@ def light_size(scenario, histories=None):
 #: memory is their imports and small tables rather than a modelled array, in the default run
 #: of 2026-12-24 on a fresh clone: a sweep point (the navigation-grade IMU's, with its
 #: Gauss-Markov states), the terrain anchors (the DEM stack and the Sun over a year), a navi.613
-#: constellation, the sites table (two site scenarios' cubes). :func:`measured_floor` keeps
-#: their requests at least :data:`FLOOR_HEADROOM` above it.
-MEASURED_PEAK_MIB = {"sweep_point": 395.3, "terrain_anchors": 362.9, "navi613": 341.6, "sites_table": 230.9}
+#: constellation, the sites table (two site scenarios' cubes; 171.3 MiB in the default run of
+#: 2026-12-25, once its imports no longer loaded numba and scipy: 230.9 MiB before).
+#: :func:`measured_floor` keeps their requests at least :data:`FLOOR_HEADROOM` above it.
+MEASURED_PEAK_MIB = {"sweep_point": 395.3, "terrain_anchors": 362.9, "navi613": 341.6, "sites_table": 171.3}
 #: A measured floor's headroom over the peak (run-to-run and machine-to-machine spread of the
 #: imports: 5-10 %).
 FLOOR_HEADROOM = 1.15
